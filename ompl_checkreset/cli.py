@@ -1,0 +1,173 @@
+"""The command line: parse, build a Scenario, call the library, print. Nothing else lives here."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, load_scenario, preset
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message: str):  # noqa: D102
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.exit(2)
+
+
+def _positive_float(text: str) -> float:
+    v = float(text)
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    from ompl_checkreset.planning import DEFAULT_PLANNER
+    from ompl_checkreset.policies import POLICIES
+
+    p = _Parser(prog="ompl-checkreset", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run one episode and print its summary")
+    run.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
+    run.add_argument("--scenario", metavar="FILE", help="TOML scenario file (overrides --preset)")
+    run.add_argument("--seed", type=int, help="episode seed (non-negative integer)")
+    run.add_argument("--width", type=int, help="world width, cells")
+    run.add_argument("--height", type=int, help="world height, cells")
+    run.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start, cells")
+    run.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="robot goal, cells")
+    run.add_argument("--obstacles", type=int, help="number of moving obstacles")
+    run.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
+    run.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
+    run.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
+    run.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
+    run.add_argument("--motion", help=f"obstacle motion: {', '.join(MOTIONS)}")
+    run.add_argument("--max-steps", type=int, help="step limit")
+    run.add_argument("--planner", default=DEFAULT_PLANNER, help="OMPL planner (see `planners`)")
+    run.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
+    run.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
+    run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
+
+    sub.add_parser("planners", help="list the OMPL planners and their known problems")
+    sub.add_parser("policies", help="list the policies")
+    sub.add_parser("presets", help="list the preset scenarios")
+    return p
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    sc = load_scenario(args.scenario) if args.scenario else preset(args.preset)
+    changes = {}
+    mapping = {
+        "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
+        "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
+        "footprint": "footprint", "motion": "obstacle_motion", "max_steps": "max_steps",
+    }
+    for arg, fieldname in mapping.items():
+        v = getattr(args, arg)
+        if v is not None:
+            changes[fieldname] = v
+    if args.start is not None:
+        changes["start"] = tuple(args.start)
+    if args.goal is not None:
+        changes["goal"] = tuple(args.goal)
+    elif "width" in changes or "height" in changes:
+        # A resized world keeps the goal in the corner opposite the start.
+        w, h = changes.get("width", sc.width), changes.get("height", sc.height)
+        changes["goal"] = (w - 0.5, h - 0.5)
+    if ("width" in changes or "height" in changes) and sc.static_map is not None:
+        raise ConfigError("width", "cannot resize a scenario with a static map")
+    return sc.replace(**changes) if changes else sc
+
+
+def _print_human(summary: dict) -> None:
+    s = summary
+    print(f"scenario {s['scenario']}  seed {s['seed']}  policy {s['policy']}  planner {s['planner']}")
+    print(f"  outcome        {s['outcome']} after {s['steps']} steps (sim time {s['sim_time']:g})")
+    print(f"  collisions     {s['collisions']}")
+    print(f"  checks         {s['checks']}  (replans {s['replans']}, failed plans {s['failed_plans']}, "
+          f"fallback steps {s['fallback_steps']})")
+    ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
+    print(f"  path length    {s['path_length']:.1f} cells ({ratio:.3f} x straight line {s['straight_line']:.1f})")
+    print(f"  planning time  {s['planning_time_s']:.3f} s   wall time {s['wall_time_s']:.3f} s")
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from ompl_checkreset.episode import run_episode
+    from ompl_checkreset.planning import PlannerConfig, planner_spec, set_ompl_verbosity
+    from ompl_checkreset.policies import CheckResetConfig
+
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s: %(message)s", stream=sys.stderr)
+    set_ompl_verbosity(args.verbose)
+    sc = _scenario(args)
+    planner_spec(args.planner)
+    pconf = PlannerConfig(planner=args.planner)
+    cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+    result = run_episode(sc, pconf, args.policy, policy_config=cconf)
+    if args.trace:
+        try:
+            result.trace.save(args.trace)
+        except OSError as e:
+            raise ConfigError("trace", f"cannot write {args.trace!r}: {e.strerror or e}") from None
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_human(summary)
+    return 0
+
+
+def _cmd_planners() -> int:
+    from ompl_checkreset.planning import DEFAULT_PLANNER, PLANNERS
+
+    for spec in PLANNERS.values():
+        flags = [f for f, on in (("default", spec.name == DEFAULT_PLANNER), ("anytime", spec.anytime),
+                                 ("threaded", spec.threaded), ("KNOWN TO CRASH", spec.crashes)) if on]
+        print(f"{spec.name:16s} {spec.note}" + (f"  [{', '.join(flags)}]" if flags else ""))
+    return 0
+
+
+def _cmd_policies() -> int:
+    from ompl_checkreset.policies import POLICIES
+
+    for name, doc in POLICIES.items():
+        print(f"{name:20s} {doc}")
+    return 0
+
+
+def _cmd_presets() -> int:
+    for name, (_, doc) in PRESETS.items():
+        print(f"{name:10s} {doc}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``ompl-checkreset``; returns the exit code (2 for bad input)."""
+    args = _build_parser().parse_args(argv)
+    try:
+        if args.command == "run":
+            return _cmd_run(args)
+        if args.command == "planners":
+            return _cmd_planners()
+        if args.command == "policies":
+            return _cmd_policies()
+        return _cmd_presets()
+    except ConfigError as e:
+        print(f"ompl-checkreset: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ompl-checkreset: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,205 @@
+"""The episode runner: steps world and policy, audits every step, returns result and trace."""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ompl_checkreset.audit import step_contacts
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.path import polyline_length
+from ompl_checkreset.planning import PlannerConfig, planner_spec
+from ompl_checkreset.policies import POLICIES, CheckAndReset, CheckResetConfig
+from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.sensor import Sensor
+from ompl_checkreset.trace import Trace
+from ompl_checkreset.world import World
+
+log = logging.getLogger(__name__)
+
+
+class Outcome(enum.Enum):
+    """How an episode ended."""
+
+    REACHED = "reached"
+    STEP_LIMIT = "step_limit"
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """Metrics of one episode (and its trace).
+
+    Attributes:
+        outcome: reached the goal or hit the step limit.
+        collisions: contact onsets found by the continuous-time audit.
+        checks: checks taken (the initial survey is not one).
+        replans: planner calls that could adopt a plan (after checks, or after a fallback).
+        failed_plans: replans that found no plan.
+        fallback_steps: steps taken by the safe fallback motion.
+        steps, sim_time: steps run and simulated time.
+        path_length: distance the robot travelled, cells.
+        straight_line: start-goal distance, cells.
+        planning_time_s: total solve wall time; ``planning_times_s`` per call.
+        wall_time_s: wall time of the whole episode.
+    """
+
+    outcome: Outcome
+    collisions: int
+    checks: int
+    replans: int
+    failed_plans: int
+    fallback_steps: int
+    steps: int
+    sim_time: float
+    path_length: float
+    straight_line: float
+    planning_time_s: float
+    wall_time_s: float
+    planner: str
+    policy: str
+    seed: int
+    scenario: str
+    planning_times_s: tuple[float, ...] = field(repr=False, default=())
+    trace: Trace | None = field(repr=False, default=None, compare=False)
+
+    @property
+    def reached_goal(self) -> bool:
+        return self.outcome is Outcome.REACHED
+
+    def summary(self) -> dict:
+        """The JSON summary: plain values, no trace."""
+        d = {k: v for k, v in asdict(self).items() if k not in ("trace", "planning_times_s", "outcome")}
+        d = {"reached_goal": self.reached_goal, "outcome": self.outcome.value, **d}
+        return d
+
+
+def make_policy(
+    name: str,
+    scenario: Scenario,
+    planner: PlannerConfig,
+    rng: np.random.Generator,
+    config: CheckResetConfig | None = None,
+):
+    """The policy called ``name``."""
+    if name not in POLICIES:
+        raise ConfigError("policy", f"must be one of {', '.join(POLICIES)}, got {name!r}")
+    return CheckAndReset(scenario, planner, config or CheckResetConfig(), rng)
+
+
+def run_episode(
+    scenario: Scenario,
+    planner: str | PlannerConfig = "RRTConnect",
+    policy: str = "check-and-reset",
+    *,
+    policy_config: CheckResetConfig | None = None,
+) -> EpisodeResult:
+    """Run one episode; a pure function of ``scenario`` (its seed included) and the configs.
+
+    Args:
+        scenario: the world and its seed.
+        planner: registry name or a full :class:`PlannerConfig`.
+        policy: policy name (see :data:`ompl_checkreset.policies.POLICIES`).
+        policy_config: knobs of the check-and-reset loop.
+
+    Returns:
+        the metrics, with ``.trace`` holding the arrays per step.
+    """
+    wall0 = time.perf_counter()
+    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
+    if planner_spec(pconf.planner).crashes:
+        raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
+                          "choose another (see `ompl-checkreset planners`)")
+    for w in scenario.warnings():
+        log.warning(w)
+    # One seed, separate streams: obstacle motion never depends on planning.
+    world_seq, policy_seq = np.random.SeedSequence(scenario.seed).spawn(2)
+    world = World(scenario, np.random.default_rng(world_seq))
+    sensor = Sensor(world, scenario.sensor_range)
+    pol = make_policy(policy, scenario, pconf, np.random.default_rng(policy_seq), policy_config)
+
+    dt = scenario.dt
+    max_step = scenario.robot_speed * dt * (1 + 1e-9) + 1e-12
+    goal = np.asarray(scenario.goal, dtype=float)
+    robot = np.asarray(scenario.start, dtype=float)
+    robots = [robot.copy()]
+    obstacles = [world.positions.copy()]
+    blocked = scenario.blocked
+    prev_contact = np.zeros(len(world.positions) + 1, dtype=bool)
+    collisions = 0
+    outcome = Outcome.STEP_LIMIT
+    pol.begin(0.0, robot, sensor)
+    if math.dist(robot, goal) <= scenario.goal_tolerance:
+        outcome = Outcome.REACHED
+    for k in range(scenario.max_steps if outcome is not Outcome.REACHED else 0):
+        t = k * dt
+        nxt = np.asarray(pol.act(t, robot, sensor), dtype=float)
+        if math.dist(nxt, robot) > max_step:
+            raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
+                               f"(limit {scenario.robot_speed * dt:g})")
+        before = world.positions.copy()
+        world.step()
+        touch, static = step_contacts(robot, nxt, before, world.positions, scenario.robot_radius,
+                                      world.radii, blocked)
+        contact = np.append(touch, static)
+        new = contact & ~prev_contact
+        if new.any():
+            collisions += int(new.sum())
+            log.warning("collision at step %d (obstacles %s, static %s)", k, np.flatnonzero(touch).tolist(), static)
+        prev_contact = contact
+        robot = nxt
+        robots.append(robot.copy())
+        obstacles.append(world.positions.copy())
+        if math.dist(robot, goal) <= scenario.goal_tolerance:
+            outcome = Outcome.REACHED
+            break
+
+    stats = pol.stats
+    robot_arr = np.asarray(robots)
+    plans = stats.plans
+    offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
+    trace = Trace(
+        time=np.arange(len(robots)) * dt,
+        robot=robot_arr,
+        obstacles=np.asarray(obstacles).reshape(len(robots), -1, 2),
+        robot_radius=scenario.robot_radius,
+        obstacle_radius=world.radii.copy(),
+        robot_speed=scenario.robot_speed,
+        obstacle_speed=world.speeds.copy(),
+        dt=dt,
+        start=np.asarray(scenario.start, dtype=float),
+        goal=goal,
+        goal_tolerance=scenario.goal_tolerance,
+        checks=np.asarray([round(tc / dt) for tc in sensor.check_times], dtype=np.int64),
+        static_map=blocked.copy(),
+        plan_steps=np.asarray([round(p[0] / dt) for p in plans], dtype=np.int64),
+        plan_offsets=offsets,
+        plan_points=np.concatenate([p[1] for p in plans]) if plans else np.empty((0, 2)),
+        plan_times=np.concatenate([p[2] for p in plans]) if plans else np.empty(0),
+        seed=scenario.seed,
+    )
+    steps = len(robots) - 1
+    return EpisodeResult(
+        outcome=outcome,
+        collisions=collisions,
+        checks=stats.checks,
+        replans=stats.replans,
+        failed_plans=stats.failed_plans,
+        fallback_steps=stats.fallback_steps,
+        steps=steps,
+        sim_time=steps * dt,
+        path_length=polyline_length(robot_arr),
+        straight_line=scenario.straight_line,
+        planning_time_s=float(sum(stats.planning_times_s)),
+        wall_time_s=time.perf_counter() - wall0,
+        planner=pconf.planner,
+        policy=pol.name,
+        seed=scenario.seed,
+        scenario=scenario.name,
+        planning_times_s=tuple(stats.planning_times_s),
+        trace=trace,
+    )

@@ -1,0 +1,174 @@
+"""Exact geometry of discs against the static map.
+
+Conventions (used everywhere in the project):
+- continuous ``(x, y)`` in cell units; cell ``[row, col]`` is the unit square
+  ``[col, col+1) x [row, row+1)``, its centre at ``(col + 0.5, row + 0.5)``;
+- maps are bool arrays ``[H, W]`` indexed ``[row = y, col = x]``, ``True`` = blocked;
+- the map's outside counts as blocked: a disc must lie within ``[0, W] x [0, H]``.
+
+A disc *collides* with a blocked cell when they overlap with positive area
+(distance between them strictly below the radius; for radius 0, the point is
+in the cell's open interior). Touching is not a collision.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def _split_long(p0: NDArray, p1: NDArray, max_len: float) -> tuple[NDArray, NDArray, NDArray]:
+    """Split segments into pieces no longer than ``max_len``; returns (a, b, owner)."""
+    n = np.maximum(1, np.ceil(np.hypot(*(p1 - p0).T) / max_len).astype(int))
+    owner = np.repeat(np.arange(len(p0)), n)
+    start = np.concatenate([[0], np.cumsum(n)[:-1]])
+    j = np.arange(owner.size) - np.repeat(start, n)
+    f0 = (j / np.repeat(n, n))[:, None]
+    f1 = ((j + 1) / np.repeat(n, n))[:, None]
+    d = (p1 - p0)[owner]
+    return p0[owner] + f0 * d, p0[owner] + f1 * d, owner
+
+
+def _point_square_dist(px, py, cx, cy):
+    """Distance from points to unit squares with lower-left corners (cx, cy)."""
+    dx = np.maximum(np.maximum(cx - px, px - (cx + 1.0)), 0.0)
+    dy = np.maximum(np.maximum(cy - py, py - (cy + 1.0)), 0.0)
+    return np.hypot(dx, dy)
+
+
+def _point_segment_dist(qx, qy, ax, ay, bx, by):
+    ux, uy = bx - ax, by - ay
+    ll = ux * ux + uy * uy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(ll > 0, ((qx - ax) * ux + (qy - ay) * uy) / ll, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    return np.hypot(qx - (ax + s * ux), qy - (ay + s * uy))
+
+
+def _crosses_open_square(ax, ay, bx, by, cx, cy):
+    """Whether segment a->b meets the open unit square at (cx, cy) (Liang-Barsky)."""
+    lo = np.zeros(np.broadcast(ax, cx).shape)
+    hi = np.ones_like(lo)
+    ok = np.ones(lo.shape, dtype=bool)
+    for a, b, c in ((ax, bx, cx), (ay, by, cy)):
+        d = b - a
+        moving = np.abs(d) > 1e-15
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = (c - a) / d
+            t2 = (c + 1.0 - a) / d
+        tmin = np.where(moving, np.minimum(t1, t2), -np.inf)
+        tmax = np.where(moving, np.maximum(t1, t2), np.inf)
+        ok &= moving | ((a > c) & (a < c + 1.0))
+        lo = np.maximum(lo, tmin)
+        hi = np.minimum(hi, tmax)
+    return ok & (lo < hi)
+
+
+def _in_bounds(points: NDArray, radius: float, shape_rc: tuple[int, int]) -> NDArray[np.bool_]:
+    h, w = shape_rc
+    x, y = points[:, 0], points[:, 1]
+    return (x >= radius) & (y >= radius) & (x <= w - radius) & (y <= h - radius)
+
+
+def segments_hit_static(
+    p0: ArrayLike, p1: ArrayLike, radius: float, blocked: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """(M,) whether a disc of ``radius`` swept from ``p0[i]`` to ``p1[i]`` collides with the map.
+
+    Exact: blocked cells by segment-to-square distance, the border by the
+    endpoints (the free box is convex).
+    """
+    a = np.asarray(p0, dtype=float).reshape(-1, 2)
+    b = np.asarray(p1, dtype=float).reshape(-1, 2)
+    h, w = blocked.shape
+    hit = ~(_in_bounds(a, radius, (h, w)) & _in_bounds(b, radius, (h, w)))
+    if not blocked.any() or len(a) == 0:
+        return hit
+    pa, pb, owner = _split_long(a, b, 1.0)
+    lo_x = np.floor(np.minimum(pa[:, 0], pb[:, 0]) - radius).astype(int)
+    lo_y = np.floor(np.minimum(pa[:, 1], pb[:, 1]) - radius).astype(int)
+    span = int(np.ceil(1.0 + 2.0 * radius)) + 1
+    piece_hit = np.zeros(len(pa), dtype=bool)
+    for oy in range(span + 1):
+        for ox in range(span + 1):
+            cx, cy = lo_x + ox, lo_y + oy
+            inside = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
+            cand = np.zeros(len(pa), dtype=bool)
+            cand[inside] = blocked[cy[inside], cx[inside]]
+            if not cand.any():
+                continue
+            ax, ay, bx, by = pa[cand, 0], pa[cand, 1], pb[cand, 0], pb[cand, 1]
+            fx, fy = cx[cand].astype(float), cy[cand].astype(float)
+            if radius > 0:
+                d = np.minimum(_point_square_dist(ax, ay, fx, fy), _point_square_dist(bx, by, fx, fy))
+                for qx, qy in ((fx, fy), (fx + 1, fy), (fx, fy + 1), (fx + 1, fy + 1)):
+                    d = np.minimum(d, _point_segment_dist(qx, qy, ax, ay, bx, by))
+                bad = d < radius
+            else:
+                bad = np.zeros(len(ax), dtype=bool)
+            bad |= _crosses_open_square(ax, ay, bx, by, fx, fy)
+            piece_hit[np.flatnonzero(cand)[bad]] = True
+    np.logical_or.at(hit, owner, piece_hit)
+    return hit
+
+
+def discs_hit_static(points: ArrayLike, radius: float, blocked: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(M,) whether discs of ``radius`` centred at ``points`` collide with the map."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    return segments_hit_static(p, p, radius, blocked)
+
+
+def path_hits_static(path: ArrayLike, radius: float, blocked: NDArray[np.bool_]) -> bool:
+    """Whether a disc swept along the polyline ``path`` (M, 2) collides with the map anywhere."""
+    p = np.asarray(path, dtype=float).reshape(-1, 2)
+    if len(p) == 1:
+        return bool(discs_hit_static(p, radius, blocked)[0])
+    return bool(segments_hit_static(p[:-1], p[1:], radius, blocked).any())
+
+
+def static_raster(
+    blocked: NDArray[np.bool_], radius: float, cells_per_unit: int, margin: float
+) -> NDArray[np.bool_]:
+    """Sub-cell raster of robot centres that might collide with a blocked cell.
+
+    Sub-cell ``[r, c]`` (side ``1/k``) is marked when any of its points lies
+    within ``radius + margin`` of a blocked cell. With ``margin`` at least half
+    the motion-checking step, a straight motion whose samples all fall in
+    unmarked sub-cells cannot collide between samples either. Map borders are
+    left to the planner's state-space bounds.
+    """
+    k = int(cells_per_unit)
+    h, w = blocked.shape
+    out = np.zeros((h * k, w * k), dtype=bool)
+    if not blocked.any():
+        return out
+    reach = radius + margin
+    side = 1.0 / k
+    rows = np.arange(h * k)
+    cols = np.arange(w * k)
+    # Blocked cells expanded to sub-cells, then test every sub-cell against
+    # blocked cells within reach (offsets in whole cells).
+    n = int(np.ceil(reach)) + 1
+    sub_x0 = cols * side  # sub-cell lower-left corners
+    sub_y0 = rows * side
+    cell_of_col = cols // k
+    cell_of_row = rows // k
+    for dy in range(-n, n + 1):
+        for dx in range(-n, n + 1):
+            cy = cell_of_row + dy
+            cx = cell_of_col + dx
+            vy = (cy >= 0) & (cy < h)
+            vx = (cx >= 0) & (cx < w)
+            # Gap between the sub-cell square and the cell square, per axis.
+            gx = np.maximum(np.maximum(cx - (sub_x0 + side), sub_x0 - (cx + 1.0)), 0.0)
+            gy = np.maximum(np.maximum(cy - (sub_y0 + side), sub_y0 - (cy + 1.0)), 0.0)
+            near = (gy[:, None] ** 2 + gx[None, :] ** 2) < reach * reach
+            if radius == 0 and margin == 0:
+                near = (gx[None, :] == 0) & (gy[:, None] == 0) & (dx == 0) & (dy == 0)
+            if not near.any():
+                continue
+            blk = np.zeros((h * k, w * k), dtype=bool)
+            sub = blocked[np.clip(cy, 0, h - 1)][:, np.clip(cx, 0, w - 1)]
+            blk[np.ix_(vy, vx)] = sub[np.ix_(vy, vx)]
+            out |= blk & near
+    return out

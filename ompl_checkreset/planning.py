@@ -1,0 +1,290 @@
+"""The OMPL bridge: the grid as an OMPL state space, planners by name, one solve.
+
+The only module of the project that builds OMPL planners. Facts about the
+ompl 2.0.1 wheel it relies on are in ``docs/ompl-notes.md``.
+
+Determinism: every call reseeds OMPL's RNG (``ou.RNG.setSeed``) with the
+seed it is given *before* building any OMPL object, so a plan is a pure
+function of its inputs and that seed; callers draw a fresh seed per replan
+from the episode's stream, so a retry does not replay the same samples.
+Non-anytime planners stop at their first solution; anytime planners stop at
+an iteration count. The wall-clock budget is a safety net only: when it is
+what stopped a planner, the result is flagged ``hit_time_budget``.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from ompl_checkreset.errors import ConfigError
+from validity.ompl_adapter import raster_validity_fn
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """What the registry knows about one OMPL geometric planner.
+
+    Attributes:
+        name: class name in ``ompl.geometric``.
+        anytime: keeps improving until stopped (stopped here by iteration count).
+        threaded: builds its roadmap in a thread; a Python termination
+            condition deadlocks it, so only the wall-clock budget applies and
+            its results are not reproducible.
+        crashes: known to crash the process in ompl 2.0.1; refused by ``run``.
+        note: one line for ``ompl-checkreset planners``.
+    """
+
+    name: str
+    anytime: bool = False
+    threaded: bool = False
+    crashes: bool = False
+    note: str = ""
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    s.name: s
+    for s in (
+        PlannerSpec("RRTConnect", note="bidirectional RRT; the default, fast first solutions"),
+        PlannerSpec("RRT", note="single-tree RRT"),
+        PlannerSpec("KPIECE1", note="projection-based exploration; long paths before simplification"),
+        PlannerSpec("BKPIECE1", note="bidirectional KPIECE"),
+        PlannerSpec("LBKPIECE1", note="lazy bidirectional KPIECE (OMPL's SimpleSetup default)"),
+        PlannerSpec("FMT", note="fast marching tree over a fixed sample set"),
+        PlannerSpec("BFMT", note="bidirectional FMT"),
+        PlannerSpec("RRTstar", anytime=True, note="asymptotically optimal RRT*"),
+        PlannerSpec("InformedRRTstar", anytime=True, note="RRT* with informed sampling"),
+        PlannerSpec("SORRTstar", anytime=True, note="sorted informed RRT*"),
+        PlannerSpec("BITstar", anytime=True, note="batch informed trees"),
+        PlannerSpec("PRM", anytime=True, threaded=True, note="probabilistic roadmap (threaded: not reproducible)"),
+        PlannerSpec("PRMstar", anytime=True, threaded=True, note="PRM* (threaded: not reproducible)"),
+        PlannerSpec("AORRTC", anytime=True, crashes=True,
+                    note="segfaults beyond ~150 units and on re-solve in ompl 2.0.1"),
+    )
+}
+
+DEFAULT_PLANNER = "RRTConnect"
+
+# name -> the OMPL PathSimplifier calls it makes, in order.
+SIMPLIFIERS: dict[str, tuple[str, ...]] = {
+    "reduce": ("reduceVertices",),
+    "partial": ("reduceVertices", "partialShortcutPath", "reduceVertices"),
+    "max": ("simplifyMax",),
+    "none": (),
+}
+
+
+def planner_spec(name: str) -> PlannerSpec:
+    """The registry entry for ``name``; :class:`ConfigError` naming the allowed ones otherwise."""
+    if name not in PLANNERS:
+        raise ConfigError("planner", f"must be one of {', '.join(PLANNERS)}, got {name!r}")
+    return PLANNERS[name]
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """How the bridge runs one planner.
+
+    Attributes:
+        planner: registry name.
+        max_iterations: termination-condition evaluations before giving up
+            (non-anytime planners) or stopping (anytime planners).
+        budget_s: wall-clock safety cap per solve, seconds.
+        resolution: motion-checking step, cells.
+        simplify: ``"reduce"`` (OMPL's reduceVertices), ``"max"`` (simplifyMax,
+            slower, shorter) or ``"none"``.
+    """
+
+    planner: str = DEFAULT_PLANNER
+    max_iterations: int = 5000
+    budget_s: float = 2.0
+    resolution: float = 0.25
+    simplify: str = "reduce"
+
+    def __post_init__(self) -> None:
+        planner_spec(self.planner)
+        if self.max_iterations < 1:
+            raise ConfigError("max_iterations", f"must be >= 1, got {self.max_iterations}")
+        if not self.budget_s > 0:
+            raise ConfigError("budget_s", f"must be > 0, got {self.budget_s}")
+        if not self.resolution > 0:
+            raise ConfigError("resolution", f"must be > 0 cells, got {self.resolution}")
+        if self.simplify not in SIMPLIFIERS:
+            raise ConfigError("simplify", f"must be one of {', '.join(SIMPLIFIERS)}, got {self.simplify!r}")
+
+
+class PlanStatus(enum.Enum):
+    """How a solve ended (mirrors OMPL's PlannerStatus where it can)."""
+
+    EXACT = "exact"
+    APPROXIMATE = "approximate"  # reported, never executed
+    FAILED = "failed"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of one solve.
+
+    Attributes:
+        status: how it ended.
+        path: (M, 2) vertices, cells, from start to goal (empty unless EXACT).
+        planning_time_s: wall time of the whole call (raster lookup set-up,
+            solve, simplification).
+        iterations: termination-condition evaluations used.
+        hit_time_budget: the wall-clock cap, not the iteration count, stopped it.
+    """
+
+    status: PlanStatus
+    path: NDArray[np.float64]
+    planning_time_s: float
+    iterations: int = 0
+    hit_time_budget: bool = False
+
+    @property
+    def ok(self) -> bool:
+        return self.status is PlanStatus.EXACT
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """One query: a raster of forbidden robot centres and the endpoints.
+
+    Attributes:
+        blocked: bool raster ``[row = y * k, col = x * k]`` of sub-cells the
+            robot's centre must avoid.
+        cells_per_unit: ``k``.
+        lower, upper: state-space bounds for the robot centre, cells.
+        start, goal: (2,) cells.
+        goal_tolerance: cells.
+        segment_ok: exact check of a straight robot motion against the static
+            map, used to attach a start or goal that lies in a conservatively
+            blocked sub-cell to the nearest free one.
+    """
+
+    blocked: NDArray[np.bool_]
+    cells_per_unit: int
+    lower: tuple[float, float]
+    upper: tuple[float, float]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    goal_tolerance: float
+    segment_ok: Callable[[NDArray, NDArray], bool]
+
+
+def set_ompl_verbosity(verbose: bool) -> None:
+    """Silence OMPL's console output (its default level is DEBUG) unless ``verbose``.
+
+    OMPL's log level is process-wide; importing this module silences it.
+    """
+    ou.setLogLevel(ou.LOG_INFO if verbose else ou.LOG_NONE)
+
+
+def _is_free(blocked: NDArray[np.bool_], k: int, p: NDArray) -> bool:
+    r, c = int(p[1] * k), int(p[0] * k)
+    return 0 <= r < blocked.shape[0] and 0 <= c < blocked.shape[1] and not blocked[r, c]
+
+
+def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> NDArray[np.float64] | None:
+    """``p`` if its sub-cell is free, else the nearest free sub-cell centre within
+    ``reach`` cells joined to ``p`` by an exactly valid straight motion, else ``None``."""
+    p = np.asarray(p, dtype=float)
+    k = problem.cells_per_unit
+    if _is_free(problem.blocked, k, p):
+        return p
+    rows, cols = problem.blocked.shape
+    c0, c1 = max(0, int((p[0] - reach) * k)), min(cols, int((p[0] + reach) * k) + 1)
+    r0, r1 = max(0, int((p[1] - reach) * k)), min(rows, int((p[1] + reach) * k) + 1)
+    rr, cc = np.nonzero(~problem.blocked[r0:r1, c0:c1])
+    if rr.size == 0:
+        return None
+    pts = np.column_stack([(cc + c0 + 0.5) / k, (rr + r0 + 0.5) / k])
+    lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
+    pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
+    order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
+    for q in pts[order[:64]]:
+        if problem.segment_ok(p, q):
+            return q
+    return None
+
+
+def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanResult:
+    """Plan from ``problem.start`` to ``problem.goal``; pure given ``seed`` (1 <= seed < 2**31).
+
+    The returned path starts exactly at the start and ends within the goal
+    tolerance; every motion of it passed OMPL's check at ``config.resolution``
+    against the raster (plus the exact attach segments at its ends).
+    """
+    t_begin = time.perf_counter()
+    empty = np.empty((0, 2))
+    spec = planner_spec(config.planner)
+    start = np.asarray(problem.start, dtype=float)
+    goal = np.asarray(problem.goal, dtype=float)
+    s_attach = attach_point(problem, start)
+    if s_attach is None:
+        return PlanResult(PlanStatus.INVALID_START, empty, time.perf_counter() - t_begin)
+    g_attach = attach_point(problem, goal)
+    if g_attach is None:
+        return PlanResult(PlanStatus.INVALID_GOAL, empty, time.perf_counter() - t_begin)
+
+    # Seed before any OMPL object exists: samplers built below draw from it.
+    ou.RNG.setSeed(int(seed))
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    for i in range(2):
+        bounds.setLow(i, float(problem.lower[i]))
+        bounds.setHigh(i, float(problem.upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(raster_validity_fn(problem.blocked, problem.cells_per_unit))
+    si = ss.getSpaceInformation()
+    # OMPL's resolution is a fraction of the space's extent.
+    si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())
+    ss.setPlanner(getattr(og, spec.name)(si))
+    s = space.allocState()
+    s[0], s[1] = float(s_attach[0]), float(s_attach[1])
+    g = space.allocState()
+    g[0], g[1] = float(g_attach[0]), float(g_attach[1])
+    ss.setStartAndGoalStates(s, g, max(1e-6, min(problem.goal_tolerance, 0.5)))
+
+    count = [0]
+
+    def stop() -> bool:
+        count[0] += 1
+        return count[0] > config.max_iterations
+
+    timed = ob.timedPlannerTerminationCondition(config.budget_s)
+    ptc = timed if spec.threaded else ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(stop), timed)
+    t_solve = time.perf_counter()
+    ss.solve(ptc)
+    elapsed = time.perf_counter() - t_solve
+    hit_budget = elapsed >= config.budget_s * 0.999 and count[0] <= config.max_iterations
+    if not ss.haveExactSolutionPath():
+        status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
+        return PlanResult(status, empty, time.perf_counter() - t_begin, count[0], hit_budget)
+    path = og.PathGeometric(ss.getSolutionPath())
+    if SIMPLIFIERS[config.simplify]:
+        ps = og.PathSimplifier(si)
+        for call in SIMPLIFIERS[config.simplify]:
+            getattr(ps, call)(path)
+    # Copy the floats out now: OMPL's states die with the setup.
+    pts = np.array([[path.getState(i)[0], path.getState(i)[1]] for i in range(path.getStateCount())])
+    pieces = [pts]
+    if not np.array_equal(pts[0], start):
+        pieces.insert(0, start[None, :])
+    if not np.array_equal(pts[-1], goal) and problem.segment_ok(pts[-1], goal):
+        pieces.append(goal[None, :])
+    out = np.vstack(pieces)
+    return PlanResult(PlanStatus.EXACT, out, time.perf_counter() - t_begin, count[0], hit_budget)
+
+
+set_ompl_verbosity(False)

@@ -1,0 +1,41 @@
+"""The policy interface and its counters."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.sensor import Sensor
+
+
+@dataclass
+class PolicyStats:
+    """Counters a policy keeps over an episode (mutable: owned by the policy)."""
+
+    checks: int = 0
+    replans: int = 0
+    failed_plans: int = 0
+    fallback_steps: int = 0
+    planning_times_s: list[float] = field(default_factory=list)
+    # (time, (M, 2) knots, (M,) times) for every plan that was adopted.
+    plans: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = field(default_factory=list)
+
+
+class Policy(Protocol):
+    """Decides the robot's motion one step at a time.
+
+    ``begin`` is called once at t = 0; ``act`` once per step, returning the
+    robot's position at ``t + dt``. The robot moves on the straight segment
+    between the two; the runner refuses a step longer than ``robot_speed * dt``.
+    Ground truth is reachable only through ``sensor``.
+    """
+
+    name: str
+    stats: PolicyStats
+
+    def begin(self, t: float, robot_xy: NDArray[np.float64], sensor: Sensor) -> None: ...
+
+    def act(self, t: float, robot_xy: NDArray[np.float64], sensor: Sensor) -> NDArray[np.float64]: ...

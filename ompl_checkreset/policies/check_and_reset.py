@@ -1,0 +1,223 @@
+"""Check and reset: follow a plan until a footprint could reach it, then check, reset, replan.
+
+The invariant that makes it safe (docs/algorithm.md): the robot only ever
+executes a step whose straight segment ``[t, t + dt]`` no footprint, inflated
+to the robot's time along it, covers. Footprints contain the true obstacles
+while obstacles keep to their speed bound, so no executed step collides.
+
+Per step at time ``t``:
+1. If the plan's first conflict (computed once per plan and belief, since
+   neither changes between checks) is later than ``t + dt``: take the step.
+2. Otherwise stop here, *check* (observe the true obstacles in range),
+   *reset* their footprints, and *replan* from where the robot stands.
+3. If the new plan is still unsafe for the next step (an obstacle is really
+   close) or no plan exists: take the safe fallback motion (the candidate
+   step that no fresh footprint covers and that ends nearest the goal), or,
+   if none is safe, the one ending farthest from every footprint. The next
+   step checks again.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.geometry import segments_hit_static, static_raster
+from ompl_checkreset.path import position_at, time_parameterize
+from ompl_checkreset.planning import PlannerConfig, PlanningProblem, solve
+from ompl_checkreset.policies.base import PolicyStats
+from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.sensor import Sensor
+from validity.footprints import Footprints, first_conflict
+from validity.raster import footprint_raster
+
+log = logging.getLogger(__name__)
+
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class CheckResetConfig:
+    """Knobs of the check-and-reset loop.
+
+    Attributes:
+        horizon: plans avoid footprints inflated to the earliest time the robot
+            could reach each point, capped at this many time units ahead
+            (0: plan against footprints as they are now).
+        cells_per_unit: planning raster resolution, sub-cells per cell.
+        fallback_directions: headings tried by the fallback motion.
+    """
+
+    horizon: float = 30.0
+    cells_per_unit: int = 2
+    fallback_directions: int = 16
+
+    def __post_init__(self) -> None:
+        from ompl_checkreset.errors import ConfigError
+
+        if self.horizon < 0:
+            raise ConfigError("horizon", f"must be >= 0 time units, got {self.horizon}")
+        if self.cells_per_unit < 1:
+            raise ConfigError("cells_per_unit", f"must be >= 1, got {self.cells_per_unit}")
+        if self.fallback_directions < 4:
+            raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
+
+
+class CheckAndReset:
+    """The check-and-reset policy (see the module docstring)."""
+
+    name = "check-and-reset"
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        planner: PlannerConfig,
+        config: CheckResetConfig,
+        rng: np.random.Generator,
+    ):
+        self.scenario = scenario
+        self.planner = planner
+        self.config = config
+        self.stats = PolicyStats()
+        self._rng = rng
+        k = config.cells_per_unit
+        sc = scenario
+        # Margin of half a motion-checking step: sampled motions cannot cut
+        # a corner of a blocked cell between samples (docs/algorithm.md).
+        self._static = static_raster(sc.blocked, sc.robot_radius, k, 0.5 * planner.resolution)
+        r = sc.robot_radius
+        self._lower = (r, r)
+        self._upper = (sc.width - r, sc.height - r)
+        self._goal = np.asarray(sc.goal, dtype=float)
+        self._belief: Footprints | None = None
+        self._knots: NDArray | None = None
+        self._times: NDArray | None = None
+        self._conflict_time = -np.inf
+
+    # -- belief -------------------------------------------------------------
+
+    def _survey(self, sensor: Sensor) -> None:
+        obs = sensor.survey()
+        empty = Footprints(
+            centers=np.zeros((len(sensor), 2)),
+            seen_at=np.zeros(len(sensor)),
+            speeds=sensor.speeds,
+            base_radius=sensor.radii + self.scenario.robot_radius,
+            shape=self.scenario.footprint,
+        )
+        self._belief = empty.reset(obs.ids, obs.positions, obs.time)
+
+    def _check(self, robot: NDArray, sensor: Sensor) -> None:
+        obs = sensor.check(robot)
+        self.stats.checks += 1
+        # Reset: the footprints of the obstacles seen shrink to their true size.
+        self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
+        self._update_conflict()
+
+    # -- planning -----------------------------------------------------------
+
+    def _segment_ok(self, a: NDArray, b: NDArray) -> bool:
+        return not segments_hit_static(a, b, self.scenario.robot_radius, self.scenario.blocked)[0]
+
+    def _raster(self, t: float, robot: NDArray, inflate: bool) -> NDArray[np.bool_]:
+        k = self.config.cells_per_unit
+        grid = self._static.copy()
+        return footprint_raster(
+            self._belief,
+            grid.shape,
+            k,
+            t,
+            origin_xy=robot if inflate else None,
+            robot_speed=self.scenario.robot_speed,
+            horizon=self.config.horizon if inflate else 0.0,
+            margin=0.5 * self.planner.resolution,
+            out=grid,
+        )
+
+    def _replan(self, t: float, robot: NDArray) -> None:
+        self.stats.replans += 1
+        sc = self.scenario
+        attempts = [True, False] if self.config.horizon > 0 else [False]
+        for inflate in attempts:
+            problem = PlanningProblem(
+                blocked=self._raster(t, robot, inflate),
+                cells_per_unit=self.config.cells_per_unit,
+                lower=self._lower,
+                upper=self._upper,
+                start=robot,
+                goal=self._goal,
+                goal_tolerance=sc.goal_tolerance,
+                segment_ok=self._segment_ok,
+            )
+            seed = int(self._rng.integers(1, 2**31 - 1))
+            result = solve(problem, self.planner, seed)
+            self.stats.planning_times_s.append(result.planning_time_s)
+            if result.ok:
+                knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
+                self._knots, self._times = knots, times
+                self.stats.plans.append((t, knots, times))
+                self._update_conflict()
+                return
+            log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
+        self.stats.failed_plans += 1
+        self._knots = self._times = None
+        self._conflict_time = -np.inf
+
+    def _update_conflict(self) -> None:
+        if self._knots is None:
+            self._conflict_time = -np.inf
+            return
+        c = first_conflict(self._knots, self._times, self._belief)
+        self._conflict_time = np.inf if c is None else c.time
+
+    def _safe_for_step(self, t: float) -> bool:
+        return self._knots is not None and self._conflict_time > t + self.scenario.dt + _EPS
+
+    # -- fallback -----------------------------------------------------------
+
+    def _fallback(self, t: float, robot: NDArray) -> NDArray:
+        sc = self.scenario
+        n = self.config.fallback_directions
+        ang = np.arange(n) * (2.0 * np.pi / n)
+        unit = np.column_stack([np.cos(ang), np.sin(ang)])
+        reach = sc.robot_speed * sc.dt
+        cand = np.vstack([robot[None, :], robot + reach * unit, robot + 0.5 * reach * unit])
+        ok = ~segments_hit_static(np.repeat(robot[None, :], len(cand), 0), cand, sc.robot_radius, sc.blocked)
+        safe = np.zeros(len(cand), dtype=bool)
+        for i in np.flatnonzero(ok):
+            seg = np.vstack([robot, cand[i]])
+            safe[i] = first_conflict(seg, [t, t + sc.dt], self._belief) is None
+        if safe.any():
+            idx = np.flatnonzero(safe)
+            best = idx[np.argmin(np.hypot(*(cand[idx] - self._goal).T), axis=0)]
+            return cand[best].copy()
+        # Nothing is provably safe: take the valid move ending farthest from all footprints.
+        idx = np.flatnonzero(ok)
+        clear = self._belief.clearance(cand[idx], t + sc.dt)
+        log.warning("t=%g: no step is free of every footprint; moving to the largest clearance", t)
+        return cand[idx[np.argmax(clear)]].copy()
+
+    # -- the Policy interface ----------------------------------------------
+
+    def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
+        """Initial survey (not counted as a check) and the first plan."""
+        self._survey(sensor)
+        self._replan(t, np.asarray(robot_xy, dtype=float))
+
+    def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
+        robot = np.asarray(robot_xy, dtype=float)
+        if self._safe_for_step(t):
+            return position_at(self._knots, self._times, t + self.scenario.dt)
+        # A footprint could reach the next step of the plan (or there is no
+        # plan): stop here, check, reset the footprints, replan from here.
+        self._check(robot, sensor)
+        self._replan(t, robot)
+        if self._safe_for_step(t):
+            return position_at(self._knots, self._times, t + self.scenario.dt)
+        self.stats.fallback_steps += 1
+        self._knots = self._times = None  # the robot leaves the plan
+        self._conflict_time = -np.inf
+        return self._fallback(t, robot)

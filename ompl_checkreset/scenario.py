@@ -1,0 +1,269 @@
+"""The scenario: one frozen, validated description of an episode.
+
+Presets, TOML files and CLI flags all produce a :class:`Scenario`; validation
+happens here, once, with errors that name the field (:class:`ConfigError`).
+Units: lengths in cells, time in steps of the simulation clock (``dt`` is the
+length of one step in those units), speeds in cells per time unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.geometry import discs_hit_static
+from validity.footprints import SHAPES
+
+MOTIONS = ("random-walk", "bounce")
+FOOTPRINTS = SHAPES
+
+
+def _pair(name: str, value: Any) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be two numbers (x, y) in cells, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(name, f"must be finite, got {value!r}")
+    return (x, y)
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Everything that defines an episode; with the seed, a run is a pure function of it.
+
+    Attributes:
+        name: label used in outputs.
+        width, height: world size in cells (x in ``[0, width]``, y in ``[0, height]``).
+        static_map: optional bool array ``[height, width]``, ``True`` = blocked,
+            indexed ``[row = y, col = x]``.
+        start, goal: robot start and goal centre ``(x, y)``, cells.
+        goal_tolerance: the goal is reached within this distance, cells.
+        robot_speed: maximum robot speed, cells per time unit.
+        robot_radius: robot disc radius, cells.
+        obstacle_count: number of moving obstacles.
+        obstacle_radius: obstacle disc radius, cells (0.5: a "point" obstacle filling its cell).
+        obstacle_speed: obstacles' speed bound (Euclidean), cells per time unit.
+        obstacle_motion: ``"random-walk"`` (the paper's) or ``"bounce"``.
+        footprint: footprint model, ``"square"`` (the paper's ``grow_obst``) or ``"disc"``.
+        sensor_range: a check observes obstacles within this distance, cells (``inf``: all).
+        dt: length of one simulation step, time units.
+        max_steps: step limit of an episode.
+        seed: the episode's seed (non-negative integer).
+        spawn_clearance: obstacles start at least this far (cells, beyond the
+            radii) from the start and the goal.
+    """
+
+    name: str = "custom"
+    width: int = 500
+    height: int = 500
+    static_map: NDArray[np.bool_] | None = field(default=None, repr=False)
+    start: tuple[float, float] = (0.5, 0.5)
+    goal: tuple[float, float] = (499.5, 499.5)
+    goal_tolerance: float = 0.5
+    robot_speed: float = 1.0
+    robot_radius: float = 0.5
+    obstacle_count: int = 50
+    obstacle_radius: float = 0.5
+    obstacle_speed: float = 0.5
+    obstacle_motion: str = "random-walk"
+    footprint: str = "disc"
+    sensor_range: float = math.inf
+    dt: float = 1.0
+    max_steps: int = 5000
+    seed: int = 0
+    spawn_clearance: float = 5.0
+
+    def __post_init__(self) -> None:
+        def fix(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        for name in ("width", "height", "obstacle_count", "max_steps", "seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                if isinstance(v, float) and v.is_integer():
+                    v = int(v)
+                else:
+                    raise ConfigError(name, f"must be an integer, got {v!r}")
+            fix(name, int(v))
+        for name in ("width", "height", "max_steps"):
+            if getattr(self, name) < 1:
+                raise ConfigError(name, f"must be a positive integer, got {getattr(self, name)}")
+        if self.width > 10_000 or self.height > 10_000:
+            raise ConfigError("width" if self.width > 10_000 else "height", "must be at most 10000 cells")
+        for name in ("obstacle_count", "seed"):
+            if getattr(self, name) < 0:
+                raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+        floats = ("goal_tolerance", "robot_speed", "robot_radius", "obstacle_radius",
+                  "obstacle_speed", "sensor_range", "dt", "spawn_clearance")
+        for name in floats:
+            v = getattr(self, name)
+            try:
+                v = float(v)
+            except (TypeError, ValueError):
+                raise ConfigError(name, f"must be a number, got {v!r}") from None
+            if math.isnan(v) or (math.isinf(v) and name != "sensor_range"):
+                raise ConfigError(name, f"must be a finite number, got {v!r}")
+            fix(name, v)
+        for name in ("robot_speed", "dt", "sensor_range"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(name, f"must be > 0, got {getattr(self, name)}")
+        for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "obstacle_speed", "spawn_clearance"):
+            if getattr(self, name) < 0:
+                raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+        if self.obstacle_motion not in MOTIONS:
+            raise ConfigError("obstacle_motion", f"must be one of {', '.join(MOTIONS)}, got {self.obstacle_motion!r}")
+        if self.footprint not in FOOTPRINTS:
+            raise ConfigError("footprint", f"must be one of {', '.join(FOOTPRINTS)}, got {self.footprint!r}")
+        if self.static_map is not None:
+            m = np.asarray(self.static_map)
+            if m.shape != (self.height, self.width):
+                raise ConfigError(
+                    "static_map", f"must have shape (height, width) = ({self.height}, {self.width}), got {m.shape}"
+                )
+            if m.dtype != bool:
+                raise ConfigError("static_map", f"must be a bool array (True = blocked), got dtype {m.dtype}")
+            m = m.copy()
+            m.setflags(write=False)
+            fix("static_map", m)
+        for name in ("start", "goal"):
+            p = _pair(name, getattr(self, name))
+            fix(name, p)
+            r = self.robot_radius
+            if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
+                raise ConfigError(
+                    name,
+                    f"must keep the robot (radius {r:g}) inside x in [{r:g}, {self.width - r:g}], "
+                    f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
+                )
+            if discs_hit_static([p], r, self.blocked)[0]:
+                raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+
+    @property
+    def blocked(self) -> NDArray[np.bool_]:
+        """The static map as ``[height, width]`` bool (all free when there is none)."""
+        if self.static_map is None:
+            return np.zeros((self.height, self.width), dtype=bool)
+        return self.static_map
+
+    @property
+    def straight_line(self) -> float:
+        """Distance from start to goal, cells."""
+        return math.dist(self.start, self.goal)
+
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with ``changes`` applied (validated again)."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ConfigError(sorted(unknown)[0], f"unknown field; allowed: {', '.join(field_names())}")
+        return dataclasses.replace(self, **changes)
+
+    def warnings(self) -> list[str]:
+        """Advisories that are not errors (the run is allowed, the guarantee weakened)."""
+        out = []
+        if self.obstacle_speed >= self.robot_speed:
+            out.append(
+                f"obstacle_speed ({self.obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
+                "the robot cannot always escape, so zero collisions is not guaranteed"
+            )
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values (the static map as a list of row strings, '#' blocked)."""
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        d["start"], d["goal"] = list(self.start), list(self.goal)
+        if self.static_map is not None:
+            d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
+        return d
+
+
+def field_names() -> list[str]:
+    return [f.name for f in dataclasses.fields(Scenario)]
+
+
+def _paper(**kw: Any) -> Scenario:
+    base = dict(
+        name="paper", width=500, height=500, start=(0.5, 0.5), goal=(499.5, 499.5),
+        obstacle_count=50, obstacle_radius=0.5, robot_radius=0.5, robot_speed=1.0,
+        obstacle_speed=0.5, obstacle_motion="random-walk", footprint="square", dt=1.0,
+    )
+    base.update(kw)
+    return Scenario(**base)
+
+
+# name -> (builder, one-line description). docs/scenarios.md maps each value to the paper.
+PRESETS: dict[str, tuple[Any, str]] = {
+    "default": (
+        lambda: _paper(name="default", footprint="disc"),
+        "the paper's world with disc footprints (tight for a Euclidean speed bound)",
+    ),
+    "paper": (_paper, "the source paper: 500 x 500, 50 random-walk obstacles, square grow_obst footprints"),
+    "dense": (
+        lambda: _paper(name="dense", width=100, height=100, goal=(99.5, 99.5), obstacle_count=80,
+                       footprint="disc", spawn_clearance=3.0, max_steps=2000),
+        "100 x 100 with 80 obstacles at half the robot's speed",
+    ),
+}
+
+
+def preset(name: str, **overrides: Any) -> Scenario:
+    """The named preset scenario, with ``overrides`` applied."""
+    if name not in PRESETS:
+        raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}, got {name!r}")
+    sc = PRESETS[name][0]()
+    return sc.replace(**overrides) if overrides else sc
+
+
+def parse_static_map(rows: Any) -> NDArray[np.bool_]:
+    """Rows of characters (``#`` or ``@`` blocked, ``.`` free); row ``i`` is ``y in [i, i+1)``."""
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, str) for r in rows):
+        raise ConfigError("static_map", "must be a non-empty list of strings of '.' (free) and '#' (blocked)")
+    if len({len(r) for r in rows}) != 1:
+        raise ConfigError("static_map", "rows must all have the same length")
+    bad = set("".join(rows)) - set(".#@")
+    if bad:
+        raise ConfigError("static_map", f"allowed characters are '.', '#', '@', got {''.join(sorted(bad))!r}")
+    return np.array([[c != "." for c in r] for r in rows], dtype=bool)
+
+
+def scenario_from_dict(data: dict[str, Any]) -> Scenario:
+    """Build a scenario from plain values (a TOML table): optional ``preset`` plus field overrides."""
+    data = dict(data)
+    base = data.pop("preset", "default")
+    if not isinstance(base, str):
+        raise ConfigError("preset", f"must be a string, got {base!r}")
+    allowed = set(field_names())
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(key, f"unknown field; allowed: preset, {', '.join(field_names())}")
+    if "static_map" in data:
+        grid = parse_static_map(data["static_map"])
+        data["static_map"] = grid
+        data.setdefault("height", grid.shape[0])
+        data.setdefault("width", grid.shape[1])
+    if "sensor_range" in data and data["sensor_range"] in ("inf", "infinite", "unlimited"):
+        data["sensor_range"] = math.inf
+    return preset(base, **data)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a TOML scenario file (same field names as :class:`Scenario`, optional ``preset``)."""
+    p = Path(path)
+    try:
+        with p.open("rb") as f:
+            data = tomllib.load(f)
+    except OSError as e:
+        raise ConfigError("scenario", f"cannot read {str(p)!r}: {e.strerror or e}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError("scenario", f"malformed TOML in {str(p)!r}: {e}") from None
+    if "scenario" in data and isinstance(data["scenario"], dict) and len(data) == 1:
+        data = data["scenario"]
+    return scenario_from_dict(data)

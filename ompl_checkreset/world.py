@@ -1,0 +1,105 @@
+"""Ground truth: the obstacles' true motion. Knows nothing about planning.
+
+Obstacles move on straight segments during a step, never faster than their
+speed bound (Euclidean), never overlapping a static cell or leaving the map.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
+from ompl_checkreset.scenario import Scenario
+
+# The paper's grid moves: the 8 compass directions plus staying put.
+_DIRECTIONS = np.array(
+    [[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float
+)
+_DIRECTIONS[5:] /= np.sqrt(2.0)
+
+
+def spawn_obstacles(scenario: Scenario, rng: np.random.Generator) -> NDArray[np.float64]:
+    """(N, 2) initial obstacle centres: uniform over free space, clear of start and goal.
+
+    Raises ``RuntimeError`` if the free space cannot hold them after many tries.
+    """
+    n = scenario.obstacle_count
+    r = scenario.obstacle_radius
+    keep_out = scenario.robot_radius + r + scenario.spawn_clearance
+    out = np.empty((0, 2))
+    for _ in range(200):
+        if len(out) >= n:
+            break
+        m = 2 * (n - len(out)) + 8
+        cand = np.column_stack([
+            rng.uniform(r, scenario.width - r, m),
+            rng.uniform(r, scenario.height - r, m),
+        ])
+        ok = ~discs_hit_static(cand, r, scenario.blocked)
+        for anchor in (scenario.start, scenario.goal):
+            ok &= np.hypot(*(cand - np.asarray(anchor)).T) >= keep_out
+        out = np.vstack([out, cand[ok]])
+    if len(out) < n:
+        raise RuntimeError(f"could not place {n} obstacles in the free space")
+    return out[:n].copy()
+
+
+class World:
+    """The true obstacle state of one episode, advanced one step at a time.
+
+    Owns its RNG stream (derived from the episode seed by the caller).
+    """
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator):
+        self.scenario = scenario
+        self._rng = rng
+        self.time = 0.0
+        self.positions = spawn_obstacles(scenario, rng)
+        n = len(self.positions)
+        self.speeds = np.full(n, scenario.obstacle_speed)
+        self.radii = np.full(n, scenario.obstacle_radius)
+        angle = rng.uniform(0.0, 2.0 * np.pi, n)
+        # Bounce: constant velocity at the speed bound, random heading.
+        self.velocities = np.column_stack([np.cos(angle), np.sin(angle)]) * self.speeds[:, None]
+
+    def _valid(self, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
+        return ~segments_hit_static(p0, p1, self.scenario.obstacle_radius, self.scenario.blocked)
+
+    def step(self) -> NDArray[np.float64]:
+        """Advance by ``dt``; returns the new (N, 2) positions (also in ``self.positions``)."""
+        dt = self.scenario.dt
+        p = self.positions
+        n = len(p)
+        if n == 0:
+            self.time += dt
+            return p
+        if self.scenario.obstacle_motion == "random-walk":
+            # Uniform over the valid moves among the 9 (staying is always valid).
+            steps = _DIRECTIONS[None, :, :] * (self.speeds * dt)[:, None, None]  # (N, 9, 2)
+            cand = p[:, None, :] + steps
+            valid = self._valid(np.repeat(p, 9, axis=0), cand.reshape(-1, 2)).reshape(n, 9)
+            valid[:, 0] = True
+            # The j-th valid move with j uniform in [0, count): one draw per obstacle.
+            j = np.floor(self._rng.random(n) * valid.sum(axis=1)).astype(int)
+            pick = np.argmax(np.cumsum(valid, axis=1) > j[:, None], axis=1)
+            new = cand[np.arange(n), pick]
+        else:
+            new = p + self.velocities * dt
+            ok = self._valid(p, new)
+            for i in np.flatnonzero(~ok):
+                # Reflect: flip x, then y, then both; if all blocked, reverse and stay.
+                for flip in ((-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)):
+                    v = self.velocities[i] * flip
+                    q = p[i] + v * dt
+                    if self._valid(p[i : i + 1], q[None, :])[0]:
+                        self.velocities[i] = v
+                        new[i] = q
+                        break
+                else:
+                    self.velocities[i] = -self.velocities[i]
+                    new[i] = p[i]
+        assert not discs_hit_static(new, self.scenario.obstacle_radius, self.scenario.blocked).any()
+        self.positions = new
+        self.time += dt
+        return new

@@ -1,0 +1,232 @@
+"""Time-inflated footprints of obstacles and the first conflict on a timed path.
+
+Geometry convention: continuous ``(x, y)`` in cell units, arrays of points are
+``(M, 2)`` with column 0 = x and column 1 = y.
+
+An obstacle ``i`` last seen at ``centers[i]`` at time ``seen_at[i]`` with speed
+bound ``speeds[i]`` can be, at time ``t``, anywhere within
+``speeds[i] * (t - seen_at[i])`` of that point. The robot (radius ``r_r``)
+touches the obstacle (radius ``r_o``) only if its centre is closer than
+``r_o + r_r`` to the obstacle's centre. The *footprint* at time ``t`` is
+therefore the set of robot centres within
+
+    R_i(t) = base_radius[i] + speeds[i] * max(0, t - seen_at[i])
+
+of ``centers[i]``, with ``base_radius = r_o + r_r``: a Euclidean disc
+(``shape="disc"``, tight for a Euclidean speed bound) or the square of
+half-side ``R_i(t)`` (``shape="square"``, the source paper's ``grow_obst``;
+it contains the disc, so it is conservative).
+
+Every safety claim of the project rests on: *the true obstacle's collision
+envelope at time t lies inside its footprint at time t* whenever the obstacle
+keeps to its speed bound. ``tests/validity`` checks it by property tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+SHAPES = ("disc", "square")
+
+# Time tolerance for "at or before"; robot and obstacles move O(1) cells per
+# unit time, so this is far below a cell.
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Footprints:
+    """The belief about N obstacles as time-inflated footprints.
+
+    Attributes:
+        centers: (N, 2) last seen positions, cells.
+        seen_at: (N,) time of the last sighting, time units.
+        speeds: (N,) speed bounds, cells per time unit (Euclidean).
+        base_radius: (N,) obstacle radius + robot radius, cells.
+        shape: ``"disc"`` or ``"square"``.
+    """
+
+    centers: NDArray[np.float64]
+    seen_at: NDArray[np.float64]
+    speeds: NDArray[np.float64]
+    base_radius: NDArray[np.float64]
+    shape: str = "disc"
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ValueError(f"shape: must be one of {', '.join(SHAPES)}, got {self.shape!r}")
+        n = len(self.centers)
+        c = np.asarray(self.centers, dtype=float).reshape(n, 2)
+        object.__setattr__(self, "centers", c)
+        for name in ("seen_at", "speeds", "base_radius"):
+            a = np.broadcast_to(np.asarray(getattr(self, name), dtype=float), (n,)).copy()
+            object.__setattr__(self, name, a)
+        if np.any(self.speeds < 0) or np.any(self.base_radius < 0):
+            raise ValueError("speeds and base_radius must be non-negative")
+
+    def __len__(self) -> int:
+        return len(self.centers)
+
+    def radii(self, t: float) -> NDArray[np.float64]:
+        """(N,) footprint radius (disc) or half-side (square) at time ``t``."""
+        return self.base_radius + self.speeds * np.maximum(0.0, t - self.seen_at)
+
+    def distance(self, points: ArrayLike) -> NDArray[np.float64]:
+        """(M, N) distance from each point to each centre in the shape's metric.
+
+        Euclidean for discs, Chebyshev for squares.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        d = p[:, None, :] - self.centers[None, :, :]
+        if self.shape == "disc":
+            return np.hypot(d[..., 0], d[..., 1])
+        return np.max(np.abs(d), axis=-1)
+
+    def clearance(self, points: ArrayLike, times: ArrayLike) -> NDArray[np.float64]:
+        """(M,) distance from each point, at its time, to the nearest footprint.
+
+        Negative inside a footprint, ``inf`` when there are no obstacles.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        t = np.broadcast_to(np.asarray(times, dtype=float), (len(p),))
+        if len(self) == 0:
+            return np.full(len(p), np.inf)
+        r = self.base_radius[None, :] + self.speeds[None, :] * np.maximum(
+            0.0, t[:, None] - self.seen_at[None, :]
+        )
+        return np.min(self.distance(p) - r, axis=1)
+
+    def covers(self, points: ArrayLike, times: ArrayLike) -> NDArray[np.bool_]:
+        """(M,) whether any footprint, inflated to the point's time, covers the point.
+
+        Closed sets: a point on the boundary counts as covered.
+        """
+        return self.clearance(points, times) <= 0.0
+
+    def reset(self, ids: ArrayLike, positions: ArrayLike, t: float) -> Footprints:
+        """A copy with obstacles ``ids`` seen at ``positions`` at time ``t``."""
+        ids = np.asarray(ids, dtype=int)
+        centers = self.centers.copy()
+        seen_at = self.seen_at.copy()
+        centers[ids] = np.asarray(positions, dtype=float).reshape(-1, 2)
+        seen_at[ids] = t
+        return Footprints(centers, seen_at, self.speeds, self.base_radius, self.shape)
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """The first point of a timed path that a footprint could cover.
+
+    Attributes:
+        time: when the robot would be there.
+        point: (2,) where, cells.
+        segment: index ``k`` of the path segment ``path[k] -> path[k+1]``
+            (``0`` for a one-point path).
+        obstacle: index of the footprint.
+    """
+
+    time: float
+    point: NDArray[np.float64]
+    segment: int
+    obstacle: int
+
+
+def _earliest_disc(d, u, r0, v, dur):
+    """Earliest s in [0, dur] with |d + u s| <= r0 + v s, else inf (broadcast).
+
+    Squaring is exact because r0 + v s >= 0: the set is
+    A s^2 + B s + C <= 0 with A = |u|^2 - v^2, B = 2(d.u - r0 v), C = |d|^2 - r0^2.
+    """
+    a = np.sum(u * u, axis=-1) - v * v
+    b = 2.0 * (np.sum(d * u, axis=-1) - r0 * v)
+    c = np.sum(d * d, axis=-1) - r0 * r0
+    out = np.full(np.broadcast(a, b, c, dur).shape, np.inf)
+    inside = c <= 0.0
+    out[inside] = 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = b * b - 4.0 * a * c
+        # Both for a > 0 (smaller root) and a < 0 (the positive root, since the
+        # product of the roots c/a is negative) the entry time is this root.
+        root = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
+        lin = -c / b  # a == 0: b s + c <= 0 needs b < 0
+    quad = ~inside & (np.abs(a) > 1e-12) & (disc >= 0.0) & (root >= 0.0)
+    out[quad] = root[quad]
+    linear = ~inside & (np.abs(a) <= 1e-12) & (b < 0.0)
+    out[linear] = lin[linear]
+    out[out > dur + _EPS] = np.inf
+    return out
+
+
+def _earliest_square(d, u, r0, v, dur):
+    """Earliest s in [0, dur] with |d_k + u_k s| <= r0 + v s for k = x, y."""
+    lo = np.zeros(np.broadcast(d[..., 0], dur).shape)
+    hi = np.broadcast_to(np.asarray(dur, dtype=float), lo.shape).copy()
+    # Each axis gives two linear constraints  g s <= h  with
+    # (u - v) s <= r0 - d  and  (-u - v) s <= r0 + d.
+    for k in range(2):
+        for g, h in ((u[..., k] - v, r0 - d[..., k]), (-u[..., k] - v, r0 + d[..., k])):
+            g, h = np.broadcast_arrays(g, h)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                bound = h / g
+            pos = g > 1e-12
+            neg = g < -1e-12
+            zero = ~pos & ~neg
+            hi = np.where(pos, np.minimum(hi, bound), hi)
+            lo = np.where(neg, np.maximum(lo, bound), lo)
+            # g == 0: constraint is h >= 0 for all s
+            lo = np.where(zero & (h < 0), np.inf, lo)
+    return np.where(lo <= hi + _EPS, lo, np.inf)
+
+
+def first_conflict(
+    path: ArrayLike, arrival_times: ArrayLike, footprints: Footprints
+) -> Conflict | None:
+    """The first point of a timed path that a footprint could cover, or ``None``.
+
+    The robot moves on straight segments at constant velocity between
+    consecutive vertices ``path[k]`` (reached at ``arrival_times[k]``), so the
+    test is exact in continuous time, between vertices too. A point is in
+    conflict if a footprint inflated to the robot's time at that point covers
+    it (boundary included).
+
+    Args:
+        path: (M, 2) vertices, cells; M >= 1.
+        arrival_times: (M,) non-decreasing times of the vertices.
+        footprints: the belief.
+    """
+    p = np.asarray(path, dtype=float).reshape(-1, 2)
+    t = np.asarray(arrival_times, dtype=float).reshape(-1)
+    if len(p) != len(t) or len(p) == 0:
+        raise ValueError("path and arrival_times must have the same non-zero length")
+    if np.any(np.diff(t) < 0):
+        raise ValueError("arrival_times must be non-decreasing")
+    if len(footprints) == 0:
+        return None
+    if len(p) == 1:
+        p = np.vstack([p, p])
+        t = np.concatenate([t, t])
+    p0, p1 = p[:-1], p[1:]
+    t0, dur = t[:-1], np.diff(t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(dur[:, None] > 0, (p1 - p0) / dur[:, None], 0.0)  # (S, 2)
+    # Footprint radius at the segment start, (S, N).
+    r0 = footprints.base_radius[None, :] + footprints.speeds[None, :] * np.maximum(
+        0.0, t0[:, None] - footprints.seen_at[None, :]
+    )
+    # A segment starting before the last sighting: the footprint does not
+    # shrink backwards in time, so treat growth as starting at seen_at. This is
+    # conservative (radius at s is >= the clamped true one).
+    d = p0[:, None, :] - footprints.centers[None, :, :]  # (S, N, 2)
+    v = footprints.speeds[None, :]
+    uu = u[:, None, :]
+    dd = dur[:, None]
+    s = _earliest_disc(d, uu, r0, v, dd) if footprints.shape == "disc" else _earliest_square(d, uu, r0, v, dd)
+    hit_time = t0[:, None] + s  # (S, N); inf where none
+    if not np.isfinite(hit_time).any():
+        return None
+    seg, obs = np.unravel_index(np.argmin(hit_time), hit_time.shape)
+    when = float(hit_time[seg, obs])
+    point = p0[seg] + u[seg] * (when - t0[seg])
+    return Conflict(time=when, point=point, segment=int(seg), obstacle=int(obs))

@@ -1,0 +1,92 @@
+"""Footprints burned into a boolean raster, for fast per-state lookups by a planner.
+
+A raster has ``k`` sub-cells per cell unit (``cells_per_unit``): sub-cell
+``[row, col]`` covers ``x in [col/k, (col+1)/k)``, ``y in [row/k, (row+1)/k)``.
+Arrays are indexed ``[row = y, col = x]``.
+
+The raster is *conservative*: a sub-cell is marked blocked when any of its
+points could be covered, plus ``margin``. It shapes the plans; safety does not
+depend on it, because the loop re-scans every plan exactly with
+:func:`validity.footprints.first_conflict`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from validity.footprints import Footprints
+
+
+def footprint_raster(
+    footprints: Footprints,
+    shape_rc: tuple[int, int],
+    cells_per_unit: int,
+    t_now: float,
+    *,
+    origin_xy: ArrayLike | None = None,
+    robot_speed: float | None = None,
+    horizon: float = 0.0,
+    margin: float = 0.0,
+    out: NDArray[np.bool_] | None = None,
+) -> NDArray[np.bool_]:
+    """Mark the sub-cells any footprint could cover; returns the raster.
+
+    Without ``origin_xy`` every footprint is inflated to ``t_now``. With it,
+    a point ``q`` is tested against footprints inflated to the earliest time
+    the robot could get there, ``t_now + |q - origin| / robot_speed``, capped
+    at ``t_now + horizon`` (without a cap every footprint would eventually
+    cover the whole map).
+
+    Args:
+        footprints: the belief.
+        shape_rc: raster shape (rows, cols) in sub-cells.
+        cells_per_unit: sub-cells per cell unit, k >= 1.
+        t_now: current time.
+        origin_xy: where the robot stands now (cells), for arrival-time inflation.
+        robot_speed: robot's maximum speed (cells per time unit).
+        horizon: cap on the look-ahead, time units.
+        margin: extra distance added to every footprint, cells.
+        out: raster to OR into (modified in place); a new one if ``None``.
+    """
+    k = int(cells_per_unit)
+    rows, cols = shape_rc
+    grid = np.zeros(shape_rc, dtype=bool) if out is None else out
+    if len(footprints) == 0:
+        return grid
+    h = 1.0 / k
+    # Conservative: distance from a sub-cell's centre to its farthest point.
+    slack = margin + (h * np.sqrt(0.5) if footprints.shape == "disc" else 0.5 * h)
+    inflate = origin_xy is not None and robot_speed is not None and horizon > 0
+    t_cap = t_now + (horizon if inflate else 0.0)
+    r_max = footprints.radii(t_cap) + slack
+    for i in range(len(footprints)):
+        cx, cy = footprints.centers[i]
+        r = r_max[i]
+        c0, c1 = max(0, int(np.floor((cx - r) * k))), min(cols, int(np.ceil((cx + r) * k)) + 1)
+        r0, r1 = max(0, int(np.floor((cy - r) * k))), min(rows, int(np.ceil((cy + r) * k)) + 1)
+        if c0 >= c1 or r0 >= r1:
+            continue
+        xs = (np.arange(c0, c1) + 0.5) * h
+        ys = (np.arange(r0, r1) + 0.5) * h
+        dx = np.abs(xs[None, :] - cx)
+        dy = np.abs(ys[:, None] - cy)
+        dist = np.hypot(dx, dy) if footprints.shape == "disc" else np.maximum(dx, dy)
+        if inflate:
+            ox, oy = origin_xy
+            # Earliest arrival at the sub-cell's nearest point to the robot.
+            reach = np.maximum(
+                0.0, np.hypot(xs[None, :] - ox, ys[:, None] - oy) - h * np.sqrt(0.5)
+            )
+            t_arr = np.minimum(t_now + reach / robot_speed, t_cap)
+            # Inflation to the arrival lower bound: the footprint at the true
+            # arrival time is at least this large, so this never under-blocks
+            # relative to "footprints now".
+            rad = footprints.base_radius[i] + footprints.speeds[i] * np.maximum(
+                0.0, t_arr - footprints.seen_at[i]
+            )
+            hit = dist <= rad + slack
+        else:
+            hit = dist <= r
+        grid[r0:r1, c0:c1] |= hit
+    return grid
