@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
 from ompl_checkreset.scenario import Scenario
 
@@ -22,7 +23,8 @@ _DIRECTIONS[5:] /= np.sqrt(2.0)
 def spawn_obstacles(scenario: Scenario, rng: np.random.Generator) -> NDArray[np.float64]:
     """(N, 2) initial obstacle centres: uniform over free space, clear of start and goal.
 
-    Raises ``RuntimeError`` if the free space cannot hold them after many tries.
+    Raises :class:`ConfigError` (field ``obstacle_count``) if the free space
+    cannot hold them after many tries.
     """
     n = scenario.obstacle_count
     r = scenario.obstacle_radius
@@ -41,7 +43,11 @@ def spawn_obstacles(scenario: Scenario, rng: np.random.Generator) -> NDArray[np.
             ok &= np.hypot(*(cand - np.asarray(anchor)).T) >= keep_out
         out = np.vstack([out, cand[ok]])
     if len(out) < n:
-        raise RuntimeError(f"could not place {n} obstacles in the free space")
+        raise ConfigError(
+            "obstacle_count",
+            f"cannot place {n} obstacles of radius {r:g} in the free space at least "
+            f"{scenario.spawn_clearance:g} cells clear of start and goal; use fewer or a smaller spawn_clearance",
+        )
     return out[:n].copy()
 
 
