@@ -147,9 +147,13 @@ def _earliest_disc(d, u, r0, v, dur):
     out[inside] = 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         disc = b * b - 4.0 * a * c
-        # Both for a > 0 (smaller root) and a < 0 (the positive root, since the
-        # product of the roots c/a is negative) the entry time is this root.
-        root = (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a)
+        # Numerically stable roots q/a and c/q (no cancellation when |a| is
+        # tiny, i.e. robot and obstacle speeds nearly equal). For a > 0 the
+        # entry time is the smaller root; for a < 0 the positive one (the
+        # product of the roots, c/a, is negative).
+        q = -0.5 * (b + np.where(b >= 0.0, 1.0, -1.0) * np.sqrt(np.maximum(disc, 0.0)))
+        r1, r2 = q / a, c / q
+        root = np.where(a > 0, np.minimum(r1, r2), np.maximum(r1, r2))
         lin = -c / b  # a == 0: b s + c <= 0 needs b < 0
     quad = ~inside & (np.abs(a) > 1e-12) & (disc >= 0.0) & (root >= 0.0)
     out[quad] = root[quad]
@@ -211,22 +215,34 @@ def first_conflict(
     t0, dur = t[:-1], np.diff(t)
     with np.errstate(divide="ignore", invalid="ignore"):
         u = np.where(dur[:, None] > 0, (p1 - p0) / dur[:, None], 0.0)  # (S, 2)
-    # Footprint radius at the segment start, (S, N).
-    r0 = footprints.base_radius[None, :] + footprints.speeds[None, :] * np.maximum(
-        0.0, t0[:, None] - footprints.seen_at[None, :]
-    )
-    # A segment starting before the last sighting: the footprint does not
-    # shrink backwards in time, so treat growth as starting at seen_at. This is
-    # conservative (radius at s is >= the clamped true one).
-    d = p0[:, None, :] - footprints.centers[None, :, :]  # (S, N, 2)
+    earliest = _earliest_disc if footprints.shape == "disc" else _earliest_square
+    seen = footprints.seen_at[None, :]
     v = footprints.speeds[None, :]
-    uu = u[:, None, :]
-    dd = dur[:, None]
-    s = _earliest_disc(d, uu, r0, v, dd) if footprints.shape == "disc" else _earliest_square(d, uu, r0, v, dd)
-    hit_time = t0[:, None] + s  # (S, N); inf where none
+    base = footprints.base_radius[None, :]
+    # Each segment in two parts, so the radius is affine in time on each:
+    # before the sighting (constant base radius), then growing from it.
+    split = np.clip(seen - t0[:, None], 0.0, dur[:, None])  # (S, N)
+    d_a = p0[:, None, :] - footprints.centers[None, :, :]  # (S, N, 2)
+    uu = np.broadcast_to(u[:, None, :], d_a.shape)
+    s_a = earliest(d_a, uu, base, np.zeros_like(v), split)
+    s_a = np.where(split > 0, s_a, np.inf)
+    d_b = d_a + uu * split[..., None]
+    r_b = base + v * np.maximum(0.0, t0[:, None] + split - seen)
+    s_b = split + earliest(d_b, uu, r_b, v, dur[:, None] - split)
+    hit_time = t0[:, None] + np.minimum(s_a, s_b)  # (S, N); inf where none
+    # A zero-duration segment that moves is swept at its one instant: solve
+    # for the first covered fraction lam in [0, 1] along it, radius frozen.
+    lam = np.zeros(hit_time.shape)
+    jump = np.flatnonzero((dur <= 0) & np.any(p1 != p0, axis=1))
+    if jump.size:
+        w = np.broadcast_to((p1 - p0)[jump, None, :], d_a[jump].shape)
+        r_now = base + v * np.maximum(0.0, t0[jump, None] - seen)
+        lam_j = earliest(d_a[jump], w, r_now, np.zeros_like(v), np.ones((jump.size, 1)))
+        lam[jump] = np.where(np.isfinite(lam_j), lam_j, 0.0)
+        hit_time[jump] = np.where(np.isfinite(lam_j), t0[jump, None], np.inf)
     if not np.isfinite(hit_time).any():
         return None
     seg, obs = np.unravel_index(np.argmin(hit_time), hit_time.shape)
     when = float(hit_time[seg, obs])
-    point = p0[seg] + u[seg] * (when - t0[seg])
+    point = p0[seg] + u[seg] * (when - t0[seg]) + lam[seg, obs] * (p1[seg] - p0[seg]) * (dur[seg] <= 0)
     return Conflict(time=when, point=point, segment=int(seg), obstacle=int(obs))

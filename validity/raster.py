@@ -74,14 +74,10 @@ def footprint_raster(
         dist = np.hypot(dx, dy) if footprints.shape == "disc" else np.maximum(dx, dy)
         if inflate:
             ox, oy = origin_xy
-            # Earliest arrival at the sub-cell's nearest point to the robot.
-            reach = np.maximum(
-                0.0, np.hypot(xs[None, :] - ox, ys[:, None] - oy) - h * np.sqrt(0.5)
-            )
+            # Latest earliest-arrival over the sub-cell (its farthest point
+            # from the robot): points reached later meet a larger footprint.
+            reach = np.hypot(xs[None, :] - ox, ys[:, None] - oy) + h * np.sqrt(0.5)
             t_arr = np.minimum(t_now + reach / robot_speed, t_cap)
-            # Inflation to the arrival lower bound: the footprint at the true
-            # arrival time is at least this large, so this never under-blocks
-            # relative to "footprints now".
             rad = footprints.base_radius[i] + footprints.speeds[i] * np.maximum(
                 0.0, t_arr - footprints.seen_at[i]
             )

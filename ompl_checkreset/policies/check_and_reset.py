@@ -46,32 +46,26 @@ class CheckResetConfig:
     Attributes:
         horizon: plans avoid footprints inflated to the earliest time the robot
             could reach each point, capped at this many time units ahead
-            (0: plan against footprints as they are now). ``None`` picks by
-            footprint shape: 30 for discs, 0 for squares, where inflation
-            lengthened paths by half without saving checks (docs/results.md).
+            (0, the default: plan against footprints as they are now; on 100
+            seeds a horizon of 30 saved about 10 % of checks for about 30 %
+            more path, docs/results.md).
         cells_per_unit: planning raster resolution, sub-cells per cell.
         fallback_directions: headings tried by the fallback motion.
     """
 
-    horizon: float | None = None
+    horizon: float = 0.0
     cells_per_unit: int = 2
     fallback_directions: int = 16
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
 
-        if self.horizon is not None and self.horizon < 0:
+        if self.horizon < 0:
             raise ConfigError("horizon", f"must be >= 0 time units, got {self.horizon}")
         if self.cells_per_unit < 1:
             raise ConfigError("cells_per_unit", f"must be >= 1, got {self.cells_per_unit}")
         if self.fallback_directions < 4:
             raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
-
-    def resolved_horizon(self, footprint: str) -> float:
-        """The horizon used with ``footprint`` shapes (resolves ``None``)."""
-        if self.horizon is not None:
-            return self.horizon
-        return 30.0 if footprint == "disc" else 0.0
 
 
 class CheckAndReset:
@@ -89,7 +83,6 @@ class CheckAndReset:
         self.scenario = scenario
         self.planner = planner
         self.config = config
-        self.horizon = config.resolved_horizon(scenario.footprint)
         self.stats = PolicyStats()
         self._rng = rng
         k = config.cells_per_unit
@@ -141,7 +134,7 @@ class CheckAndReset:
             t,
             origin_xy=robot if inflate else None,
             robot_speed=self.scenario.robot_speed,
-            horizon=self.horizon if inflate else 0.0,
+            horizon=self.config.horizon if inflate else 0.0,
             margin=0.5 * self.planner.resolution,
             out=grid,
         )
@@ -149,7 +142,7 @@ class CheckAndReset:
     def _replan(self, t: float, robot: NDArray) -> None:
         self.stats.replans += 1
         sc = self.scenario
-        attempts = [True, False] if self.horizon > 0 else [False]
+        attempts = [True, False] if self.config.horizon > 0 else [False]
         for inflate in attempts:
             problem = PlanningProblem(
                 blocked=self._raster(t, robot, inflate),
