@@ -10,7 +10,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ompl_checkreset.audit import step_contacts
+from ompl_checkreset.audit import count_collisions
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.path import polyline_length
 from ompl_checkreset.planning import PlannerConfig, planner_spec
@@ -129,8 +129,6 @@ def run_episode(
     robots = [robot.copy()]
     obstacles = [world.positions.copy()]
     blocked = scenario.blocked
-    prev_contact = np.zeros(len(world.positions) + 1, dtype=bool)
-    collisions = 0
     outcome = Outcome.STEP_LIMIT
     pol.begin(0.0, robot, sensor)
     if math.dist(robot, goal) <= scenario.goal_tolerance:
@@ -141,16 +139,7 @@ def run_episode(
         if math.dist(nxt, robot) > max_step:
             raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
                                f"(limit {scenario.robot_speed * dt:g})")
-        before = world.positions.copy()
         world.step()
-        touch, static = step_contacts(robot, nxt, before, world.positions, scenario.robot_radius,
-                                      world.radii, blocked)
-        contact = np.append(touch, static)
-        new = contact & ~prev_contact
-        if new.any():
-            collisions += int(new.sum())
-            log.warning("collision at step %d (obstacles %s, static %s)", k, np.flatnonzero(touch).tolist(), static)
-        prev_contact = contact
         robot = nxt
         robots.append(robot.copy())
         obstacles.append(world.positions.copy())
@@ -160,12 +149,17 @@ def run_episode(
 
     stats = pol.stats
     robot_arr = np.asarray(robots)
+    obstacle_arr = np.asarray(obstacles).reshape(len(robots), -1, 2)
+    # The audit: continuous time, on the straight segments between steps.
+    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, world.radii, blocked)
+    if collisions:
+        log.warning("%d collision(s); contact during steps %s", collisions, bad_steps.tolist()[:20])
     plans = stats.plans
     offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
     trace = Trace(
         time=np.arange(len(robots)) * dt,
         robot=robot_arr,
-        obstacles=np.asarray(obstacles).reshape(len(robots), -1, 2),
+        obstacles=obstacle_arr,
         robot_radius=scenario.robot_radius,
         obstacle_radius=world.radii.copy(),
         robot_speed=scenario.robot_speed,
