@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, load_scenario, preset
@@ -94,10 +96,25 @@ def _print_human(summary: dict) -> None:
     print(f"  outcome        {s['outcome']} after {s['steps']} steps (sim time {s['sim_time']:g})")
     print(f"  collisions     {s['collisions']}")
     print(f"  checks         {s['checks']}  (replans {s['replans']}, failed plans {s['failed_plans']}, "
-          f"fallback steps {s['fallback_steps']})")
+          f"fallback steps {s['fallback_steps']}, cornered {s['unsafe_steps']})")
     ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
     print(f"  path length    {s['path_length']:.1f} cells ({ratio:.3f} x straight line {s['straight_line']:.1f})")
     print(f"  planning time  {s['planning_time_s']:.3f} s   wall time {s['wall_time_s']:.3f} s")
+
+
+@contextlib.contextmanager
+def _native_stdout_to_stderr() -> Iterator[None]:
+    """Send what native code writes to fd 1 (OMPL's log) to stderr, so stdout stays
+    clean for --json. ``contextlib.redirect_stdout`` does not reach C++ writes."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -112,7 +129,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     planner_spec(args.planner)
     pconf = PlannerConfig(planner=args.planner)
     cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
-    result = run_episode(sc, pconf, args.policy, policy_config=cconf)
+    quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
+    with quiet_stdout:
+        result = run_episode(sc, pconf, args.policy, policy_config=cconf)
     if args.trace:
         try:
             result.trace.save(args.trace)

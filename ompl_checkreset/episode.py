@@ -40,7 +40,9 @@ class EpisodeResult:
         checks: checks taken (the initial survey is not one).
         replans: planner calls that could adopt a plan (after checks, or after a fallback).
         failed_plans: replans that found no plan.
-        fallback_steps: steps taken by the safe fallback motion.
+        fallback_steps: steps taken by the fallback motion.
+        unsafe_steps: fallback steps on which no candidate step was provably
+            safe (the robot was cornered; the guarantee lapsed for that step).
         steps, sim_time: steps run and simulated time.
         path_length: distance the robot travelled, cells.
         straight_line: start-goal distance, cells.
@@ -54,6 +56,7 @@ class EpisodeResult:
     replans: int
     failed_plans: int
     fallback_steps: int
+    unsafe_steps: int
     steps: int
     sim_time: float
     path_length: float
@@ -184,6 +187,7 @@ def run_episode(
         replans=stats.replans,
         failed_plans=stats.failed_plans,
         fallback_steps=stats.fallback_steps,
+        unsafe_steps=stats.unsafe_steps,
         steps=steps,
         sim_time=steps * dt,
         path_length=polyline_length(robot_arr),

@@ -189,27 +189,49 @@ def set_ompl_verbosity(verbose: bool) -> None:
     ou.setLogLevel(ou.LOG_INFO if verbose else ou.LOG_NONE)
 
 
-def _is_free(blocked: NDArray[np.bool_], k: int, p: NDArray) -> bool:
-    r, c = int(p[1] * k), int(p[0] * k)
-    return 0 <= r < blocked.shape[0] and 0 <= c < blocked.shape[1] and not blocked[r, c]
+def _cells(blocked: NDArray[np.bool_], k: int, pts: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    """(rows, cols, inside) of points in the raster; far edges belong to the last sub-cells."""
+    rows, cols = blocked.shape
+    x, y = pts[:, 0] * k, pts[:, 1] * k
+    inside = (x >= 0) & (y >= 0) & (x <= cols) & (y <= rows)
+    r = np.clip(np.floor(y).astype(int), 0, rows - 1)
+    c = np.clip(np.floor(x).astype(int), 0, cols - 1)
+    return r, c, inside
+
+
+def _roomy(blocked: NDArray[np.bool_], k: int, pts: NDArray) -> NDArray[np.bool_]:
+    """Whether each point's sub-cell and its 8 neighbours are free (neighbours
+    beyond the raster ignored): a planner can then reach it from several
+    directions, not only along a knife edge."""
+    r, c, inside = _cells(blocked, k, pts)
+    rows, cols = blocked.shape
+    ok = inside.copy()
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            rr, cc = r + dr, c + dc
+            there = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
+            ok[there] &= ~blocked[rr[there], cc[there]]
+    return ok
 
 
 def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> NDArray[np.float64] | None:
-    """``p`` if its sub-cell is free, else the nearest free sub-cell centre within
-    ``reach`` cells joined to ``p`` by an exactly valid straight motion, else ``None``."""
+    """``p`` if it has room (its sub-cell and their neighbours free), else the nearest
+    point with room within ``reach`` cells that an exactly valid straight motion
+    joins to ``p``, else ``None``.
+
+    Candidates lie on 32 rays from ``p`` (so motions along a wall the robot
+    touches are found) every eighth of a cell.
+    """
     p = np.asarray(p, dtype=float)
     k = problem.cells_per_unit
-    if _is_free(problem.blocked, k, p):
+    if _roomy(problem.blocked, k, p.reshape(1, 2))[0]:
         return p
-    rows, cols = problem.blocked.shape
-    c0, c1 = max(0, int((p[0] - reach) * k)), min(cols, int((p[0] + reach) * k) + 1)
-    r0, r1 = max(0, int((p[1] - reach) * k)), min(rows, int((p[1] + reach) * k) + 1)
-    rr, cc = np.nonzero(~problem.blocked[r0:r1, c0:c1])
-    if rr.size == 0:
-        return None
-    pts = np.column_stack([(cc + c0 + 0.5) / k, (rr + r0 + 0.5) / k])
+    ang = np.arange(32) * (np.pi / 16)
+    dist = np.arange(1, int(reach * 8) + 1) / 8.0
+    pts = (p[None, None, :] + dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)[None]).reshape(-1, 2)
     lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
     pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
+    pts = pts[_roomy(problem.blocked, k, pts)]
     order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
     for q in pts[order[:64]]:
         if problem.segment_ok(p, q):

@@ -146,6 +146,11 @@ class Scenario:
                 )
             if discs_hit_static([p], r, self.blocked)[0]:
                 raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+        if self.obstacle_count > self.width * self.height:
+            raise ConfigError(
+                "obstacle_count",
+                f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
+            )
 
     @property
     def blocked(self) -> NDArray[np.bool_]:
@@ -214,8 +219,8 @@ PRESETS: dict[str, tuple[Any, str]] = {
 }
 
 
-def preset(name: str, **overrides: Any) -> Scenario:
-    """The named preset scenario, with ``overrides`` applied."""
+def preset(name: str, /, **overrides: Any) -> Scenario:
+    """The named preset scenario, with ``overrides`` applied (``name=`` renames it)."""
     if name not in PRESETS:
         raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}, got {name!r}")
     sc = PRESETS[name][0]()
@@ -264,6 +269,8 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError("scenario", f"cannot read {str(p)!r}: {e.strerror or e}") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError("scenario", f"malformed TOML in {str(p)!r}: {e}") from None
+    except UnicodeDecodeError:
+        raise ConfigError("scenario", f"{str(p)!r} is not UTF-8 text (TOML files must be)") from None
     if "scenario" in data and isinstance(data["scenario"], dict) and len(data) == 1:
         data = data["scenario"]
     return scenario_from_dict(data)

@@ -61,17 +61,27 @@ class Trace:
         return self.plan_points[a:b], self.plan_times[a:b]
 
     def save(self, path: str | Path) -> None:
-        """Write an uncompressed ``.npz`` with one array per field."""
-        np.savez(Path(path), **{f.name: np.asarray(getattr(self, f.name)) for f in fields(self)})
+        """Write an uncompressed ``.npz`` with one array per field, at exactly ``path``."""
+        # A file object, because np.savez appends ".npz" to a name without it.
+        with Path(path).open("wb") as f:
+            np.savez(f, **{f.name: np.asarray(getattr(self, f.name)) for f in fields(self)})
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
         """Read a trace written by :meth:`save`; :class:`ConfigError` if it is not one."""
         try:
-            with np.load(Path(path), allow_pickle=False) as z:
+            z = np.load(Path(path), allow_pickle=False)
+        except OSError as e:
+            raise ConfigError("trace", f"cannot read {str(path)!r}: {e.strerror or e}") from None
+        except Exception as e:  # numpy raises EOFError, ValueError, BadZipFile... on non-npz input
+            raise ConfigError("trace", f"{str(path)!r} is not a trace file (.npz): {type(e).__name__}") from None
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise ConfigError("trace", f"{str(path)!r} is not a trace file (.npz): a single array")
+        try:
+            with z:
                 data = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as e:
-            raise ConfigError("trace", f"cannot read {str(path)!r} as a trace file: {e}") from None
+        except Exception as e:
+            raise ConfigError("trace", f"{str(path)!r} is a damaged .npz file: {type(e).__name__}") from None
         missing = [f.name for f in fields(cls) if f.name not in data]
         if missing:
             raise ConfigError("trace", f"{str(path)!r} lacks fields: {', '.join(missing)}")

@@ -12,7 +12,8 @@ from validity.footprints import (
     Conflict,
     Footprints,
     first_conflict,
+    segment_hit_times,
 )
 from validity.raster import footprint_raster
 
-__all__ = ["SHAPES", "Conflict", "Footprints", "first_conflict", "footprint_raster"]
+__all__ = ["SHAPES", "Conflict", "Footprints", "first_conflict", "footprint_raster", "segment_hit_times"]

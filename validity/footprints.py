@@ -184,6 +184,51 @@ def _earliest_square(d, u, r0, v, dur):
     return np.where(lo <= hi + _EPS, lo, np.inf)
 
 
+def segment_hit_times(
+    p0: ArrayLike, p1: ArrayLike, t0: ArrayLike, t1: ArrayLike, footprints: Footprints
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Earliest time each footprint covers each straight timed segment, exactly.
+
+    Segment ``i`` goes from ``p0[i]`` at ``t0[i]`` to ``p1[i]`` at ``t1[i]`` at
+    constant velocity (a zero-duration segment that moves is swept at its one
+    instant). Returns ``(hit_time (S, N), lam (S, N))``: ``inf`` where footprint
+    ``j`` never covers segment ``i``; ``lam`` is the covered fraction along a
+    zero-duration segment (0 elsewhere).
+    """
+    p0 = np.asarray(p0, dtype=float).reshape(-1, 2)
+    p1 = np.asarray(p1, dtype=float).reshape(-1, 2)
+    t0 = np.broadcast_to(np.asarray(t0, dtype=float), (len(p0),))
+    dur = np.broadcast_to(np.asarray(t1, dtype=float), (len(p0),)) - t0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(dur[:, None] > 0, (p1 - p0) / dur[:, None], 0.0)  # (S, 2)
+    earliest = _earliest_disc if footprints.shape == "disc" else _earliest_square
+    seen = footprints.seen_at[None, :]
+    v = footprints.speeds[None, :]
+    base = footprints.base_radius[None, :]
+    # Each segment in two parts, so the radius is affine in time on each:
+    # before the sighting (constant base radius), then growing from it.
+    split = np.clip(seen - t0[:, None], 0.0, dur[:, None])  # (S, N)
+    d_a = p0[:, None, :] - footprints.centers[None, :, :]  # (S, N, 2)
+    uu = np.broadcast_to(u[:, None, :], d_a.shape)
+    s_a = earliest(d_a, uu, base, np.zeros_like(v), split)
+    s_a = np.where(split > 0, s_a, np.inf)
+    d_b = d_a + uu * split[..., None]
+    r_b = base + v * np.maximum(0.0, t0[:, None] + split - seen)
+    s_b = split + earliest(d_b, uu, r_b, v, dur[:, None] - split)
+    hit_time = t0[:, None] + np.minimum(s_a, s_b)  # (S, N); inf where none
+    # A zero-duration segment that moves is swept at its one instant: solve
+    # for the first covered fraction lam in [0, 1] along it, radius frozen.
+    lam = np.zeros(hit_time.shape)
+    jump = np.flatnonzero((dur <= 0) & np.any(p1 != p0, axis=1))
+    if jump.size:
+        w = np.broadcast_to((p1 - p0)[jump, None, :], d_a[jump].shape)
+        r_now = base + v * np.maximum(0.0, t0[jump, None] - seen)
+        lam_j = earliest(d_a[jump], w, r_now, np.zeros_like(v), np.ones((jump.size, 1)))
+        lam[jump] = np.where(np.isfinite(lam_j), lam_j, 0.0)
+        hit_time[jump] = np.where(np.isfinite(lam_j), t0[jump, None], np.inf)
+    return hit_time, lam
+
+
 def first_conflict(
     path: ArrayLike, arrival_times: ArrayLike, footprints: Footprints
 ) -> Conflict | None:
@@ -213,33 +258,9 @@ def first_conflict(
         t = np.concatenate([t, t])
     p0, p1 = p[:-1], p[1:]
     t0, dur = t[:-1], np.diff(t)
+    hit_time, lam = segment_hit_times(p0, p1, t0, t[1:], footprints)
     with np.errstate(divide="ignore", invalid="ignore"):
-        u = np.where(dur[:, None] > 0, (p1 - p0) / dur[:, None], 0.0)  # (S, 2)
-    earliest = _earliest_disc if footprints.shape == "disc" else _earliest_square
-    seen = footprints.seen_at[None, :]
-    v = footprints.speeds[None, :]
-    base = footprints.base_radius[None, :]
-    # Each segment in two parts, so the radius is affine in time on each:
-    # before the sighting (constant base radius), then growing from it.
-    split = np.clip(seen - t0[:, None], 0.0, dur[:, None])  # (S, N)
-    d_a = p0[:, None, :] - footprints.centers[None, :, :]  # (S, N, 2)
-    uu = np.broadcast_to(u[:, None, :], d_a.shape)
-    s_a = earliest(d_a, uu, base, np.zeros_like(v), split)
-    s_a = np.where(split > 0, s_a, np.inf)
-    d_b = d_a + uu * split[..., None]
-    r_b = base + v * np.maximum(0.0, t0[:, None] + split - seen)
-    s_b = split + earliest(d_b, uu, r_b, v, dur[:, None] - split)
-    hit_time = t0[:, None] + np.minimum(s_a, s_b)  # (S, N); inf where none
-    # A zero-duration segment that moves is swept at its one instant: solve
-    # for the first covered fraction lam in [0, 1] along it, radius frozen.
-    lam = np.zeros(hit_time.shape)
-    jump = np.flatnonzero((dur <= 0) & np.any(p1 != p0, axis=1))
-    if jump.size:
-        w = np.broadcast_to((p1 - p0)[jump, None, :], d_a[jump].shape)
-        r_now = base + v * np.maximum(0.0, t0[jump, None] - seen)
-        lam_j = earliest(d_a[jump], w, r_now, np.zeros_like(v), np.ones((jump.size, 1)))
-        lam[jump] = np.where(np.isfinite(lam_j), lam_j, 0.0)
-        hit_time[jump] = np.where(np.isfinite(lam_j), t0[jump, None], np.inf)
+        u = np.where(dur[:, None] > 0, (p1 - p0) / dur[:, None], 0.0)
     if not np.isfinite(hit_time).any():
         return None
     seg, obs = np.unravel_index(np.argmin(hit_time), hit_time.shape)

@@ -19,7 +19,9 @@ from numpy.typing import NDArray
 def raster_validity_fn(blocked: NDArray[np.bool_], cells_per_unit: int) -> Callable[[object], bool]:
     """A validity callable for OMPL: state ``s`` is valid iff ``blocked[y*k, x*k]`` is False.
 
-    Points outside the raster are invalid. ``blocked`` is indexed ``[row = y, col = x]``.
+    The raster's far edges belong to its last sub-cells (so a state on the
+    upper bound of the space is looked up, not refused); points beyond it are
+    invalid. ``blocked`` is indexed ``[row = y, col = x]``.
     """
     k = float(cells_per_unit)
     rows, cols = blocked.shape
@@ -30,9 +32,9 @@ def raster_validity_fn(blocked: NDArray[np.bool_], cells_per_unit: int) -> Calla
     def is_valid(state) -> bool:
         x = state[0] * k
         y = state[1] * k
-        if x < 0.0 or y < 0.0 or x >= cols or y >= rows:
+        if x < 0.0 or y < 0.0 or x > cols or y > rows:
             return False
-        return not table[int(y) * cols + int(x)]
+        return not table[min(int(y), rows - 1) * cols + min(int(x), cols - 1)]
 
     return is_valid
 

@@ -69,20 +69,23 @@ def footprint_raster(
             continue
         xs = (np.arange(c0, c1) + 0.5) * h
         ys = (np.arange(r0, r1) + 0.5) * h
-        dx = np.abs(xs[None, :] - cx)
-        dy = np.abs(ys[:, None] - cy)
+        dx = np.abs(xs - cx)
+        dy = np.abs(ys - cy)
+        if not inflate:
+            # Fast path: squared distances from 1D terms, one 2D compare.
+            if footprints.shape == "disc":
+                grid[r0:r1, c0:c1] |= (dy * dy)[:, None] + (dx * dx)[None, :] <= r * r
+            else:
+                grid[r0:r1, c0:c1] |= (dy <= r)[:, None] & (dx <= r)[None, :]
+            continue
+        dx, dy = dx[None, :], dy[:, None]
         dist = np.hypot(dx, dy) if footprints.shape == "disc" else np.maximum(dx, dy)
-        if inflate:
-            ox, oy = origin_xy
-            # Latest earliest-arrival over the sub-cell (its farthest point
-            # from the robot): points reached later meet a larger footprint.
-            reach = np.hypot(xs[None, :] - ox, ys[:, None] - oy) + h * np.sqrt(0.5)
-            t_arr = np.minimum(t_now + reach / robot_speed, t_cap)
-            rad = footprints.base_radius[i] + footprints.speeds[i] * np.maximum(
-                0.0, t_arr - footprints.seen_at[i]
-            )
-            hit = dist <= rad + slack
-        else:
-            hit = dist <= r
+        ox, oy = origin_xy
+        # Latest earliest-arrival over the sub-cell (its farthest point from
+        # the robot): points reached later meet a larger footprint.
+        reach = np.hypot(xs[None, :] - ox, ys[:, None] - oy) + h * np.sqrt(0.5)
+        t_arr = np.minimum(t_now + reach / robot_speed, t_cap)
+        rad = footprints.base_radius[i] + footprints.speeds[i] * np.maximum(0.0, t_arr - footprints.seen_at[i])
+        hit = dist <= rad + slack
         grid[r0:r1, c0:c1] |= hit
     return grid

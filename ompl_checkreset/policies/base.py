@@ -19,6 +19,8 @@ class PolicyStats:
     replans: int = 0
     failed_plans: int = 0
     fallback_steps: int = 0
+    # Fallback steps on which no candidate was provably safe (the guarantee lapsed).
+    unsafe_steps: int = 0
     planning_times_s: list[float] = field(default_factory=list)
     # (time, (M, 2) knots, (M,) times) for every plan that was adopted.
     plans: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = field(default_factory=list)

@@ -31,7 +31,7 @@ from ompl_checkreset.planning import PlannerConfig, PlanningProblem, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
 from ompl_checkreset.sensor import Sensor
-from validity.footprints import Footprints, first_conflict
+from validity.footprints import Footprints, first_conflict, segment_hit_times
 from validity.raster import footprint_raster
 
 log = logging.getLogger(__name__)
@@ -51,11 +51,14 @@ class CheckResetConfig:
             more path, docs/results.md).
         cells_per_unit: planning raster resolution, sub-cells per cell.
         fallback_directions: headings tried by the fallback motion.
+        max_retry_steps: after failed plans, replanning backs off 1, 2, 4 ...
+            steps up to this many.
     """
 
     horizon: float = 0.0
     cells_per_unit: int = 2
     fallback_directions: int = 16
+    max_retry_steps: int = 16
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -66,6 +69,8 @@ class CheckResetConfig:
             raise ConfigError("cells_per_unit", f"must be >= 1, got {self.cells_per_unit}")
         if self.fallback_directions < 4:
             raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
+        if self.max_retry_steps < 1:
+            raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
 
 
 class CheckAndReset:
@@ -98,6 +103,9 @@ class CheckAndReset:
         self._knots: NDArray | None = None
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
+        self._last_unsafe = -np.inf
+        self._failures = 0
+        self._retry_at = -np.inf
 
     # -- belief -------------------------------------------------------------
 
@@ -162,11 +170,19 @@ class CheckAndReset:
                 self._knots, self._times = knots, times
                 self.stats.plans.append((t, knots, times))
                 self._update_conflict()
+                self._failures = 0
+                self._retry_at = -np.inf
                 return
             log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
         self.stats.failed_plans += 1
         self._knots = self._times = None
         self._conflict_time = -np.inf
+        # Back off: while the way stays blocked, a failing solve every step
+        # would cost a full planning budget per step. Retry after 1, 2, 4 ...
+        # up to max_retry_steps steps; the fallback keeps the robot safe meanwhile.
+        self._failures += 1
+        wait = min(2 ** (self._failures - 1), self.config.max_retry_steps)
+        self._retry_at = t + wait * sc.dt
 
     def _update_conflict(self) -> None:
         if self._knots is None:
@@ -188,10 +204,8 @@ class CheckAndReset:
         reach = sc.robot_speed * sc.dt
         cand = np.vstack([robot[None, :], robot + reach * unit, robot + 0.5 * reach * unit])
         ok = ~segments_hit_static(np.repeat(robot[None, :], len(cand), 0), cand, sc.robot_radius, sc.blocked)
-        safe = np.zeros(len(cand), dtype=bool)
-        for i in np.flatnonzero(ok):
-            seg = np.vstack([robot, cand[i]])
-            safe[i] = first_conflict(seg, [t, t + sc.dt], self._belief) is None
+        hit, _ = segment_hit_times(np.broadcast_to(robot, cand.shape), cand, t, t + sc.dt, self._belief)
+        safe = ok & ~np.isfinite(hit).any(axis=1)
         if safe.any():
             idx = np.flatnonzero(safe)
             best = idx[np.argmin(np.hypot(*(cand[idx] - self._goal).T), axis=0)]
@@ -199,7 +213,11 @@ class CheckAndReset:
         # Nothing is provably safe: take the valid move ending farthest from all footprints.
         idx = np.flatnonzero(ok)
         clear = self._belief.clearance(cand[idx], t + sc.dt)
-        log.warning("t=%g: no step is free of every footprint; moving to the largest clearance", t)
+        # Warn once per streak of such steps, not every step.
+        report = log.debug if self._last_unsafe == t - sc.dt else log.warning
+        report("t=%g: no step is free of every footprint; moving to the largest clearance", t)
+        self._last_unsafe = t
+        self.stats.unsafe_steps += 1
         return cand[idx[np.argmax(clear)]].copy()
 
     # -- the Policy interface ----------------------------------------------
@@ -216,7 +234,8 @@ class CheckAndReset:
         # A footprint could reach the next step of the plan (or there is no
         # plan): stop here, check, reset the footprints, replan from here.
         self._check(robot, sensor)
-        self._replan(t, robot)
+        if t >= self._retry_at - _EPS:
+            self._replan(t, robot)
         if self._safe_for_step(t):
             return position_at(self._knots, self._times, t + self.scenario.dt)
         self.stats.fallback_steps += 1
