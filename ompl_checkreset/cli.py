@@ -119,14 +119,13 @@ def _native_stdout_to_stderr() -> Iterator[None]:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
-    from ompl_checkreset.planning import PlannerConfig, planner_spec, set_ompl_verbosity
+    from ompl_checkreset.planning import PlannerConfig, set_ompl_verbosity
     from ompl_checkreset.policies import CheckResetConfig
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
     set_ompl_verbosity(args.verbose)
     sc = _scenario(args)
-    planner_spec(args.planner)
     pconf = PlannerConfig(planner=args.planner)
     cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()

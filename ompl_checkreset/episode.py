@@ -61,13 +61,13 @@ class EpisodeResult:
     sim_time: float
     path_length: float
     straight_line: float
-    planning_time_s: float
-    wall_time_s: float
+    planning_time_s: float = field(compare=False)
+    wall_time_s: float = field(compare=False)
     planner: str
     policy: str
     seed: int
     scenario: str
-    planning_times_s: tuple[float, ...] = field(repr=False, default=())
+    planning_times_s: tuple[float, ...] = field(repr=False, default=(), compare=False)
     trace: Trace | None = field(repr=False, default=None, compare=False)
 
     @property
@@ -133,9 +133,10 @@ def run_episode(
     obstacles = [world.positions.copy()]
     blocked = scenario.blocked
     outcome = Outcome.STEP_LIMIT
-    pol.begin(0.0, robot, sensor)
     if math.dist(robot, goal) <= scenario.goal_tolerance:
         outcome = Outcome.REACHED
+    else:
+        pol.begin(0.0, robot, sensor)
     for k in range(scenario.max_steps if outcome is not Outcome.REACHED else 0):
         t = k * dt
         nxt = np.asarray(pol.act(t, robot, sensor), dtype=float)

@@ -118,14 +118,6 @@ def discs_hit_static(points: ArrayLike, radius: float, blocked: NDArray[np.bool_
     return segments_hit_static(p, p, radius, blocked)
 
 
-def path_hits_static(path: ArrayLike, radius: float, blocked: NDArray[np.bool_]) -> bool:
-    """Whether a disc swept along the polyline ``path`` (M, 2) collides with the map anywhere."""
-    p = np.asarray(path, dtype=float).reshape(-1, 2)
-    if len(p) == 1:
-        return bool(discs_hit_static(p, radius, blocked)[0])
-    return bool(segments_hit_static(p[:-1], p[1:], radius, blocked).any())
-
-
 def static_raster(
     blocked: NDArray[np.bool_], radius: float, cells_per_unit: int, margin: float
 ) -> NDArray[np.bool_]:

@@ -27,7 +27,7 @@ def time_parameterize(
     keep = np.concatenate([[True], seg > 1e-12])
     p = p[keep]
     seg = seg[seg > 1e-12]
-    steps = np.ceil(seg / (speed * dt) - 1e-9)
+    steps = np.maximum(1.0, np.ceil(seg / (speed * dt) - 1e-9))
     times = t0 + dt * np.concatenate([[0.0], np.cumsum(steps)])
     return p, times
 

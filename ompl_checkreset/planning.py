@@ -15,6 +15,7 @@ what stopped a planner, the result is flagged ``hit_time_budget``.
 from __future__ import annotations
 
 import enum
+import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +28,8 @@ from ompl import util as ou
 
 from ompl_checkreset.errors import ConfigError
 from validity.ompl_adapter import raster_validity_fn
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -97,7 +100,9 @@ class PlannerConfig:
         planner: registry name.
         max_iterations: termination-condition evaluations before giving up
             (non-anytime planners) or stopping (anytime planners).
-        budget_s: wall-clock safety cap per solve, seconds.
+        budget_s: wall-clock safety cap per solve, seconds. Only a safety
+            net (a run it stops is not reproducible; a warning is logged):
+            the iteration count is what ends a solve normally.
         resolution: motion-checking step, cells.
         simplify: ``"reduce"`` (OMPL's reduceVertices), ``"max"`` (simplifyMax,
             slower, shorter) or ``"none"``.
@@ -105,7 +110,7 @@ class PlannerConfig:
 
     planner: str = DEFAULT_PLANNER
     max_iterations: int = 5000
-    budget_s: float = 2.0
+    budget_s: float = 10.0
     resolution: float = 0.25
     simplify: str = "reduce"
 
@@ -290,6 +295,9 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     ss.solve(ptc)
     elapsed = time.perf_counter() - t_solve
     hit_budget = elapsed >= config.budget_s * 0.999 and count[0] <= config.max_iterations
+    if hit_budget and not spec.threaded:
+        log.warning("%s stopped by its %g s wall-clock budget: this run is not reproducible", spec.name,
+                    config.budget_s)
     if not ss.haveExactSolutionPath():
         status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
         return PlanResult(status, empty, time.perf_counter() - t_begin, count[0], hit_budget)
@@ -300,11 +308,19 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
             getattr(ps, call)(path)
     # Copy the floats out now: OMPL's states die with the setup.
     pts = np.array([[path.getState(i)[0], path.getState(i)[1]] for i in range(path.getStateCount())])
+    # Join the exact start and goal by the attach segments (checked exactly);
+    # a plan that cannot be joined to the goal is not a plan.
     pieces = [pts]
     if not np.array_equal(pts[0], start):
         pieces.insert(0, start[None, :])
-    if not np.array_equal(pts[-1], goal) and problem.segment_ok(pts[-1], goal):
-        pieces.append(goal[None, :])
+    tail = pts[-1]
+    for q in (g_attach, goal):
+        if np.array_equal(tail, q):
+            continue
+        if not problem.segment_ok(tail, q):
+            return PlanResult(PlanStatus.FAILED, empty, time.perf_counter() - t_begin, count[0], hit_budget)
+        pieces.append(q[None, :])
+        tail = q
     out = np.vstack(pieces)
     return PlanResult(PlanStatus.EXACT, out, time.perf_counter() - t_begin, count[0], hit_budget)
 

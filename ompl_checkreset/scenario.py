@@ -9,6 +9,7 @@ length of one step in those units), speeds in cells per time unit.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ from ompl_checkreset.geometry import discs_hit_static
 from validity.footprints import SHAPES
 
 MOTIONS = ("random-walk", "bounce")
+MAX_SIDE = 4096
 FOOTPRINTS = SHAPES
 
 
@@ -97,11 +99,15 @@ class Scenario:
         for name in ("width", "height", "max_steps"):
             if getattr(self, name) < 1:
                 raise ConfigError(name, f"must be a positive integer, got {getattr(self, name)}")
-        if self.width > 10_000 or self.height > 10_000:
-            raise ConfigError("width" if self.width > 10_000 else "height", "must be at most 10000 cells")
+        # Planning rasters hold 4 sub-cells per cell: 4096 x 4096 is ~70 MB each.
+        for name in ("width", "height"):
+            if getattr(self, name) > MAX_SIDE:
+                raise ConfigError(name, f"must be at most {MAX_SIDE} cells, got {getattr(self, name)}")
         for name in ("obstacle_count", "seed"):
             if getattr(self, name) < 0:
                 raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+        if self.seed >= 2**63:
+            raise ConfigError("seed", f"must be below 2**63, got {self.seed}")
         floats = ("goal_tolerance", "robot_speed", "robot_radius", "obstacle_radius",
                   "obstacle_speed", "sensor_range", "dt", "spawn_clearance")
         for name in floats:
@@ -152,12 +158,14 @@ class Scenario:
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
 
-    @property
+    @functools.cached_property
     def blocked(self) -> NDArray[np.bool_]:
-        """The static map as ``[height, width]`` bool (all free when there is none)."""
-        if self.static_map is None:
-            return np.zeros((self.height, self.width), dtype=bool)
-        return self.static_map
+        """The static map as ``[height, width]`` bool, read-only (all free when there is none)."""
+        if self.static_map is not None:
+            return self.static_map
+        free = np.zeros((self.height, self.width), dtype=bool)
+        free.setflags(write=False)
+        return free
 
     @property
     def straight_line(self) -> float:

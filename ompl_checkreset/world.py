@@ -60,7 +60,7 @@ class World:
     def __init__(self, scenario: Scenario, rng: np.random.Generator):
         self.scenario = scenario
         self._rng = rng
-        self.time = 0.0
+        self.steps = 0
         self.positions = spawn_obstacles(scenario, rng)
         n = len(self.positions)
         self.speeds = np.full(n, scenario.obstacle_speed)
@@ -78,7 +78,7 @@ class World:
         p = self.positions
         n = len(p)
         if n == 0:
-            self.time += dt
+            self.steps += 1
             return p
         if self.scenario.obstacle_motion == "random-walk":
             # Uniform over the valid moves among the 9 (staying is always valid).
@@ -107,5 +107,10 @@ class World:
                     new[i] = p[i]
         assert not discs_hit_static(new, self.scenario.obstacle_radius, self.scenario.blocked).any()
         self.positions = new
-        self.time += dt
+        self.steps += 1
         return new
+
+    @property
+    def time(self) -> float:
+        """``steps * dt`` (counted, not summed, so it does not drift)."""
+        return self.steps * self.scenario.dt

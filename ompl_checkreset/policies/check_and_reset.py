@@ -47,7 +47,7 @@ class CheckResetConfig:
         horizon: plans avoid footprints inflated to the earliest time the robot
             could reach each point, capped at this many time units ahead
             (0, the default: plan against footprints as they are now; on 100
-            seeds a horizon of 30 saved about 10 % of checks for about 30 %
+            seeds a horizon of 30 saved 2 to 10 % of checks for 33 to 49 %
             more path, docs/results.md).
         cells_per_unit: planning raster resolution, sub-cells per cell.
         fallback_directions: headings tried by the fallback motion.
@@ -63,8 +63,8 @@ class CheckResetConfig:
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
 
-        if self.horizon < 0:
-            raise ConfigError("horizon", f"must be >= 0 time units, got {self.horizon}")
+        if not (0 <= self.horizon < float("inf")):
+            raise ConfigError("horizon", f"must be a finite number >= 0 time units, got {self.horizon}")
         if self.cells_per_unit < 1:
             raise ConfigError("cells_per_unit", f"must be >= 1, got {self.cells_per_unit}")
         if self.fallback_directions < 4:
@@ -125,7 +125,6 @@ class CheckAndReset:
         self.stats.checks += 1
         # Reset: the footprints of the obstacles seen shrink to their true size.
         self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
-        self._update_conflict()
 
     # -- planning -----------------------------------------------------------
 
@@ -188,7 +187,11 @@ class CheckAndReset:
         if self._knots is None:
             self._conflict_time = -np.inf
             return
-        c = first_conflict(self._knots, self._times, self._belief)
+        # The robot holds at the plan's last vertex after its end (short of
+        # the goal only within tolerance): scan that wait too, open-ended.
+        knots = np.vstack([self._knots, self._knots[-1:]])
+        times = np.append(self._times, np.inf)
+        c = first_conflict(knots, times, self._belief)
         self._conflict_time = np.inf if c is None else c.time
 
     def _safe_for_step(self, t: float) -> bool:
