@@ -32,6 +32,8 @@ def raster_validity_fn(blocked: NDArray[np.bool_], cells_per_unit: int) -> Calla
     def is_valid(state) -> bool:
         x = state[0] * k
         y = state[1] * k
+        if 0.0 <= x < cols and 0.0 <= y < rows:  # the hot path: no clamping
+            return not table[int(y) * cols + int(x)]
         if x < 0.0 or y < 0.0 or x > cols or y > rows:
             return False
         return not table[min(int(y), rows - 1) * cols + min(int(x), cols - 1)]
