@@ -47,7 +47,7 @@ class CheckResetConfig:
         horizon: plans avoid footprints inflated to the earliest time the robot
             could reach each point, capped at this many time units ahead
             (0, the default: plan against footprints as they are now; on 100
-            seeds a horizon of 30 saved 2 to 10 % of checks for 33 to 49 %
+            seeds a horizon of 30 saved 3 to 10 % of checks for 34 to 47 %
             more path, docs/results.md).
         cells_per_unit: planning raster resolution, sub-cells per cell.
         fallback_directions: headings tried by the fallback motion.
@@ -104,6 +104,7 @@ class CheckAndReset:
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
         self._last_unsafe = -np.inf
+        self._observed_at = -np.inf
         self._failures = 0
         self._retry_at = -np.inf
 
@@ -119,12 +120,14 @@ class CheckAndReset:
             shape=self.scenario.footprint,
         )
         self._belief = empty.reset(obs.ids, obs.positions, obs.time)
+        self._observed_at = obs.time
 
     def _check(self, robot: NDArray, sensor: Sensor) -> None:
         obs = sensor.check(robot)
         self.stats.checks += 1
         # Reset: the footprints of the obstacles seen shrink to their true size.
         self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
+        self._observed_at = obs.time
 
     # -- planning -----------------------------------------------------------
 
@@ -236,7 +239,8 @@ class CheckAndReset:
             return position_at(self._knots, self._times, t + self.scenario.dt)
         # A footprint could reach the next step of the plan (or there is no
         # plan): stop here, check, reset the footprints, replan from here.
-        self._check(robot, sensor)
+        if self._observed_at != t:  # a check now would tell nothing new
+            self._check(robot, sensor)
         if t >= self._retry_at - _EPS:
             self._replan(t, robot)
         if self._safe_for_step(t):
