@@ -56,8 +56,33 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
     run.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
     run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
+    run.add_argument("--rrd", metavar="FILE", help="write a Rerun recording (open with `rerun FILE`)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
+
+    rp = sub.add_parser("replay", help="turn a trace file (.npz) into a Rerun recording")
+    rp.add_argument("trace", help="trace file written by `run --trace`")
+    rp.add_argument("--rrd", metavar="FILE", required=True, help="recording to write")
+
+    cmp_ = sub.add_parser("compare", help="several planners on the same scenario and seed, one recording")
+    cmp_.add_argument("--planners", required=True, help="comma-separated planner names")
+    cmp_.add_argument("--rrd", metavar="FILE", required=True, help="recording to write")
+    cmp_.add_argument("--json", action="store_true", help="print one JSON object per planner")
+    for a in ("--preset", "--scenario", "--seed", "--width", "--height", "--start", "--goal", "--obstacles",
+              "--obstacle-speed", "--robot-speed", "--sensor-range", "--footprint", "--motion", "--max-steps",
+              "--policy", "--horizon", "--verbose"):
+        action = next(x for x in run._actions if a in x.option_strings)
+        kw = {"default": action.default, "help": action.help}
+        if action.nargs is not None and action.nargs != 0:
+            kw["nargs"] = action.nargs
+        if isinstance(action, argparse._StoreTrueAction):
+            cmp_.add_argument(a, action="store_true", help=action.help)
+            continue
+        if action.type is not None:
+            kw["type"] = action.type
+        if action.metavar is not None:
+            kw["metavar"] = action.metavar
+        cmp_.add_argument(a, **kw)
 
     sub.add_parser("planners", help="list the OMPL planners and their known problems")
     sub.add_parser("policies", help="list the policies")
@@ -129,8 +154,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     pconf = PlannerConfig(planner=args.planner)
     cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
-    with quiet_stdout:
-        result = run_episode(sc, pconf, args.policy, policy_config=cconf)
+    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}") as rec:
+        result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec)
     if args.trace:
         try:
             result.trace.save(args.trace)
@@ -141,6 +166,69 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         _print_human(summary)
+    return 0
+
+
+@contextlib.contextmanager
+def _recording(path: str | None, recording_id: str, prefixes: Sequence[str] = ("",)) -> Iterator[object]:
+    """A Rerun recording stream writing to ``path`` (``None`` when no path is given)."""
+    if path is None:
+        yield None
+        return
+    from ompl_checkreset.recording import episode_blueprint, open_recording
+
+    parent = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise ConfigError("rrd", f"cannot write {path!r}: {parent!r} is not a writable folder")
+    try:
+        rec = open_recording(path, recording_id, episode_blueprint(prefixes))
+    except Exception as e:  # rerun raises its own error types for unwritable paths
+        raise ConfigError("rrd", f"cannot write {path!r}: {e}") from None
+    with rec:
+        yield rec
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from ompl_checkreset.recording import record_trace
+    from ompl_checkreset.trace import Trace
+
+    trace = Trace.load(args.trace)
+    with _recording(args.rrd, f"replay-{trace.seed}") as rec:
+        record_trace(trace, rec, label=f"seed {trace.seed}")
+    print(f"wrote {args.rrd} ({trace.steps} steps, {len(trace.checks)} checks)")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from ompl_checkreset.episode import run_episode
+    from ompl_checkreset.planning import PlannerConfig, planner_spec, set_ompl_verbosity
+    from ompl_checkreset.policies import CheckResetConfig
+
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s: %(message)s", stream=sys.stderr)
+    set_ompl_verbosity(args.verbose)
+    names = [p.strip() for p in args.planners.split(",") if p.strip()]
+    if not names:
+        raise ConfigError("planners", "must name at least one planner, comma-separated")
+    for name in names:
+        if planner_spec(name).crashes:
+            raise ConfigError("planners", f"{name} is known to crash the process in ompl 2.0.1; leave it out")
+    if len(set(names)) != len(names):
+        raise ConfigError("planners", "must not repeat a planner")
+    sc = _scenario(args)
+    cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+    quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
+    # The world's stream does not depend on planning: every planner meets the same obstacle motion.
+    with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names) as rec:
+        results = [run_episode(sc, PlannerConfig(planner=n), args.policy, policy_config=cconf,
+                               recording=rec, recording_prefix=n) for n in names]
+    for r in results:
+        s = r.summary()
+        if args.json:
+            print(json.dumps(s))
+        else:
+            print(f"{r.planner:16s} {s['outcome']:10s} collisions {r.collisions}  checks {r.checks:3d}  "
+                  f"path {r.path_length:7.1f}  planning {r.planning_time_s:.3f} s")
     return 0
 
 
@@ -174,6 +262,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _cmd_run(args)
+        if args.command == "replay":
+            return _cmd_replay(args)
+        if args.command == "compare":
+            return _cmd_compare(args)
         if args.command == "planners":
             return _cmd_planners()
         if args.command == "policies":

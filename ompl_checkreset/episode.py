@@ -81,6 +81,48 @@ class EpisodeResult:
         return d
 
 
+@dataclass
+class _Log:
+    """What the runner accumulates per step (robot and obstacles per instant, sightings per step)."""
+
+    robots: list
+    obstacles: list
+    seen: list
+
+
+def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _Log) -> Trace:
+    """The (possibly partial) trace from what the runner logged so far."""
+    dt = scenario.dt
+    plans = pol.stats.plans
+    robots = np.asarray(log_.robots)
+    n = len(world.positions)
+    offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
+    seen = np.asarray(log_.seen, dtype=np.int64).reshape(-1, n)
+    seen = np.vstack([seen, seen[-1:] if len(seen) else np.zeros((1, n), dtype=np.int64)])
+    return Trace(
+        time=np.arange(len(robots)) * dt,
+        robot=robots,
+        obstacles=np.asarray(log_.obstacles).reshape(len(robots), -1, 2),
+        robot_radius=scenario.robot_radius,
+        obstacle_radius=world.radii.copy(),
+        robot_speed=scenario.robot_speed,
+        obstacle_speed=world.speeds.copy(),
+        dt=dt,
+        start=np.asarray(scenario.start, dtype=float),
+        goal=np.asarray(scenario.goal, dtype=float),
+        goal_tolerance=scenario.goal_tolerance,
+        checks=np.asarray([round(tc / dt) for tc in sensor.check_times], dtype=np.int64),
+        static_map=scenario.blocked.copy(),
+        plan_steps=np.asarray([round(p[0] / dt) for p in plans], dtype=np.int64),
+        plan_offsets=offsets,
+        plan_points=np.concatenate([p[1] for p in plans]) if plans else np.empty((0, 2)),
+        plan_times=np.concatenate([p[2] for p in plans]) if plans else np.empty(0),
+        seed=scenario.seed,
+        seen_step=seen,
+        footprint=scenario.footprint,
+    )
+
+
 def make_policy(
     name: str,
     scenario: Scenario,
@@ -100,6 +142,8 @@ def run_episode(
     policy: str = "check-and-reset",
     *,
     policy_config: CheckResetConfig | None = None,
+    recording=None,
+    recording_prefix: str = "",
 ) -> EpisodeResult:
     """Run one episode; a pure function of ``scenario`` (its seed included) and the configs.
 
@@ -108,6 +152,9 @@ def run_episode(
         planner: registry name or a full :class:`PlannerConfig`.
         policy: policy name (see :data:`ompl_checkreset.policies.POLICIES`).
         policy_config: knobs of the check-and-reset loop.
+        recording: a ``rerun.RecordingStream`` to record the episode into
+            (docs/recordings.md); also written when the episode raises.
+        recording_prefix: entity-path root for this episode in the recording.
 
     Returns:
         the metrics, with ``.trace`` holding the arrays per step.
@@ -129,58 +176,48 @@ def run_episode(
     max_step = scenario.robot_speed * dt * (1 + 1e-9) + 1e-12
     goal = np.asarray(scenario.goal, dtype=float)
     robot = np.asarray(scenario.start, dtype=float)
-    robots = [robot.copy()]
-    obstacles = [world.positions.copy()]
-    blocked = scenario.blocked
+    log_ = _Log([robot.copy()], [world.positions.copy()], [])
     outcome = Outcome.STEP_LIMIT
-    if math.dist(robot, goal) <= scenario.goal_tolerance:
-        outcome = Outcome.REACHED
-    else:
-        pol.begin(0.0, robot, sensor)
-    for k in range(scenario.max_steps if outcome is not Outcome.REACHED else 0):
-        t = k * dt
-        nxt = np.asarray(pol.act(t, robot, sensor), dtype=float)
-        if math.dist(nxt, robot) > max_step:
-            raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
-                               f"(limit {scenario.robot_speed * dt:g})")
-        world.step()
-        robot = nxt
-        robots.append(robot.copy())
-        obstacles.append(world.positions.copy())
+    try:
         if math.dist(robot, goal) <= scenario.goal_tolerance:
             outcome = Outcome.REACHED
-            break
+        else:
+            pol.begin(0.0, robot, sensor)
+        for k in range(scenario.max_steps if outcome is not Outcome.REACHED else 0):
+            t = k * dt
+            nxt = np.asarray(pol.act(t, robot, sensor), dtype=float)
+            if math.dist(nxt, robot) > max_step:
+                raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
+                                   f"(limit {scenario.robot_speed * dt:g})")
+            belief = getattr(pol, "belief", None)
+            n = len(world.positions)
+            # What the robot knew when it took step k: last sighting per obstacle.
+            log_.seen.append(np.rint(belief.seen_at / dt).astype(np.int64) if belief is not None
+                             else np.full(n, k, dtype=np.int64))
+            world.step()
+            robot = nxt
+            log_.robots.append(robot.copy())
+            log_.obstacles.append(world.positions.copy())
+            if math.dist(robot, goal) <= scenario.goal_tolerance:
+                outcome = Outcome.REACHED
+                break
+    finally:
+        trace = _build_trace(scenario, world, sensor, pol, log_)
+        if recording is not None:
+            # Imported here: the simulation core does not depend on rerun.
+            from ompl_checkreset.recording import record_trace
+
+            record_trace(trace, recording, prefix=recording_prefix, planning_times_s=pol.stats.planning_times_s,
+                         planning_steps=pol.stats.planning_steps, label=f"{pconf.planner} seed {scenario.seed}")
 
     stats = pol.stats
-    robot_arr = np.asarray(robots)
-    obstacle_arr = np.asarray(obstacles).reshape(len(robots), -1, 2)
+    robot_arr, obstacle_arr = trace.robot, trace.obstacles
     # The audit: continuous time, on the straight segments between steps.
-    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, world.radii, blocked)
+    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, world.radii,
+                                             scenario.blocked)
     if collisions:
         log.warning("%d collision(s); contact during steps %s", collisions, bad_steps.tolist()[:20])
-    plans = stats.plans
-    offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
-    trace = Trace(
-        time=np.arange(len(robots)) * dt,
-        robot=robot_arr,
-        obstacles=obstacle_arr,
-        robot_radius=scenario.robot_radius,
-        obstacle_radius=world.radii.copy(),
-        robot_speed=scenario.robot_speed,
-        obstacle_speed=world.speeds.copy(),
-        dt=dt,
-        start=np.asarray(scenario.start, dtype=float),
-        goal=goal,
-        goal_tolerance=scenario.goal_tolerance,
-        checks=np.asarray([round(tc / dt) for tc in sensor.check_times], dtype=np.int64),
-        static_map=blocked.copy(),
-        plan_steps=np.asarray([round(p[0] / dt) for p in plans], dtype=np.int64),
-        plan_offsets=offsets,
-        plan_points=np.concatenate([p[1] for p in plans]) if plans else np.empty((0, 2)),
-        plan_times=np.concatenate([p[2] for p in plans]) if plans else np.empty(0),
-        seed=scenario.seed,
-    )
-    steps = len(robots) - 1
+    steps = trace.steps
     return EpisodeResult(
         outcome=outcome,
         collisions=collisions,

@@ -30,6 +30,10 @@ class Trace:
         plan_points: (sum M_i, 2) plan vertices.
         plan_times: (sum M_i,) their arrival times.
         seed: the episode seed.
+        seen_step: (T+1, N) step index of the last sighting of each obstacle
+            known when step k was decided (row T repeats row T-1); footprint k
+            of obstacle i is centred at ``obstacles[seen_step[k, i], i]``.
+        footprint: footprint shape, ``"disc"`` or ``"square"``.
     """
 
     time: NDArray[np.float64]
@@ -50,6 +54,8 @@ class Trace:
     plan_points: NDArray[np.float64]
     plan_times: NDArray[np.float64]
     seed: int
+    seen_step: NDArray[np.int64]
+    footprint: str
 
     @property
     def steps(self) -> int:
@@ -89,6 +95,7 @@ class Trace:
         for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
             kw[name] = float(kw[name])
         kw["seed"] = int(kw["seed"])
+        kw["footprint"] = str(kw["footprint"])
         return cls(**kw)
 
     def equals(self, other: Trace) -> bool:

@@ -22,6 +22,8 @@ class PolicyStats:
     # Fallback steps on which no candidate was provably safe (the guarantee lapsed).
     unsafe_steps: int = 0
     planning_times_s: list[float] = field(default_factory=list)
+    # Step index of each solve, parallel to planning_times_s.
+    planning_steps: list[int] = field(default_factory=list)
     # (time, (M, 2) knots, (M,) times) for every plan that was adopted.
     plans: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = field(default_factory=list)
 

@@ -167,6 +167,7 @@ class CheckAndReset:
             seed = int(self._rng.integers(1, 2**31 - 1))
             result = solve(problem, self.planner, seed)
             self.stats.planning_times_s.append(result.planning_time_s)
+            self.stats.planning_steps.append(round(t / sc.dt))
             if result.ok:
                 knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
                 self._knots, self._times = knots, times
@@ -227,6 +228,11 @@ class CheckAndReset:
         return cand[idx[np.argmax(clear)]].copy()
 
     # -- the Policy interface ----------------------------------------------
+
+    @property
+    def belief(self) -> Footprints | None:
+        """The current footprints (``None`` before the survey)."""
+        return self._belief
 
     def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
         """Initial survey (not counted as a check) and the first plan."""
