@@ -97,7 +97,7 @@ def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _L
     robots = np.asarray(log_.robots)
     n = len(world.positions)
     offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
-    seen = np.asarray(log_.seen, dtype=np.int64).reshape(-1, n)
+    seen = np.asarray(log_.seen, dtype=np.int64).reshape(len(log_.seen), n)
     seen = np.vstack([seen, seen[-1:] if len(seen) else np.zeros((1, n), dtype=np.int64)])
     return Trace(
         time=np.arange(len(robots)) * dt,

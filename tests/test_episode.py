@@ -56,6 +56,8 @@ def make_trace(robot, obstacles, *, robot_speed=1.0, obstacle_speed=None, static
         plan_points=np.empty((0, 2)),
         plan_times=np.empty(0),
         seed=0,
+        seen_step=np.tile(np.arange(len(robot))[:, None], (1, n)).astype(np.int64),
+        footprint="disc",
     )
 
 
