@@ -30,35 +30,41 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _add_scenario_args(p: argparse.ArgumentParser) -> None:
+    """The options that build a Scenario and the loop's config (shared by run and compare)."""
+    from ompl_checkreset.policies import POLICIES
+
+    p.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
+    p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (overrides --preset)")
+    p.add_argument("--seed", type=int, help="episode seed (non-negative integer)")
+    p.add_argument("--width", type=int, help="world width, cells")
+    p.add_argument("--height", type=int, help="world height, cells")
+    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start, cells")
+    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="robot goal, cells")
+    p.add_argument("--obstacles", type=int, help="number of moving obstacles")
+    p.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
+    p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
+    p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
+    p.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
+    p.add_argument("--motion", help=f"obstacle motion: {', '.join(MOTIONS)}")
+    p.add_argument("--max-steps", type=int, help="step limit")
+    p.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
+    p.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
+    p.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     from ompl_checkreset.planning import DEFAULT_PLANNER
-    from ompl_checkreset.policies import POLICIES
 
     p = _Parser(prog="ompl-checkreset", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run one episode and print its summary")
-    run.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
-    run.add_argument("--scenario", metavar="FILE", help="TOML scenario file (overrides --preset)")
-    run.add_argument("--seed", type=int, help="episode seed (non-negative integer)")
-    run.add_argument("--width", type=int, help="world width, cells")
-    run.add_argument("--height", type=int, help="world height, cells")
-    run.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start, cells")
-    run.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="robot goal, cells")
-    run.add_argument("--obstacles", type=int, help="number of moving obstacles")
-    run.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
-    run.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
-    run.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
-    run.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
-    run.add_argument("--motion", help=f"obstacle motion: {', '.join(MOTIONS)}")
-    run.add_argument("--max-steps", type=int, help="step limit")
+    _add_scenario_args(run)
     run.add_argument("--planner", default=DEFAULT_PLANNER, help="OMPL planner (see `planners`)")
-    run.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
-    run.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
     run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
     run.add_argument("--rrd", metavar="FILE", help="write a Rerun recording (open with `rerun FILE`)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
-    run.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
 
     rp = sub.add_parser("replay", help="turn a trace file (.npz) into a Rerun recording")
     rp.add_argument("trace", help="trace file written by `run --trace`")
@@ -68,21 +74,7 @@ def _build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--planners", required=True, help="comma-separated planner names")
     cmp_.add_argument("--rrd", metavar="FILE", required=True, help="recording to write")
     cmp_.add_argument("--json", action="store_true", help="print one JSON object per planner")
-    for a in ("--preset", "--scenario", "--seed", "--width", "--height", "--start", "--goal", "--obstacles",
-              "--obstacle-speed", "--robot-speed", "--sensor-range", "--footprint", "--motion", "--max-steps",
-              "--policy", "--horizon", "--verbose"):
-        action = next(x for x in run._actions if a in x.option_strings)
-        kw = {"default": action.default, "help": action.help}
-        if action.nargs is not None and action.nargs != 0:
-            kw["nargs"] = action.nargs
-        if isinstance(action, argparse._StoreTrueAction):
-            cmp_.add_argument(a, action="store_true", help=action.help)
-            continue
-        if action.type is not None:
-            kw["type"] = action.type
-        if action.metavar is not None:
-            kw["metavar"] = action.metavar
-        cmp_.add_argument(a, **kw)
+    _add_scenario_args(cmp_)
 
     sub.add_parser("planners", help="list the OMPL planners and their known problems")
     sub.add_parser("policies", help="list the policies")
