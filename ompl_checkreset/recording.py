@@ -56,17 +56,13 @@ def episode_blueprint(prefixes: Sequence[str] = ("",)) -> rrb.Blueprint:
                 overrides={f"{root}/travelled": history, f"{root}/checks": history},
             )
         )
-    metrics_root = f"{prefixes[0]}/metrics" if len(prefixes) == 1 and prefixes[0] else "/"
+    under = [f"/{p}" if p else "" for p in prefixes]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Grid(*worlds) if len(worlds) > 1 else worlds[0],
             rrb.Vertical(
-                rrb.TimeSeriesView(
-                    origin=metrics_root if len(prefixes) == 1 else "/",
-                    name="metrics",
-                    contents=["/**/metrics/**"] if len(prefixes) > 1 else "$origin/**",
-                ),
-                rrb.TextLogView(origin="/", contents="/**/events/**", name="events"),
+                rrb.TimeSeriesView(origin="/", contents=[f"{u}/metrics/**" for u in under], name="metrics"),
+                rrb.TextLogView(origin="/", contents=[f"{u}/events/**" for u in under], name="events"),
                 row_shares=[2, 1],
             ),
             column_shares=[3, 2],
