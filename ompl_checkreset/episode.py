@@ -129,11 +129,18 @@ def make_policy(
     planner: PlannerConfig,
     rng: np.random.Generator,
     config: CheckResetConfig | None = None,
+    dp_config=None,
 ):
     """The policy called ``name``."""
+    from ompl_checkreset.policies.distance_propagation import DistancePropagation, DistancePropagationConfig
+    from ompl_checkreset.policies.reference import PlanOnce, ReplanEveryStep
+
     if name not in POLICIES:
         raise ConfigError("policy", f"must be one of {', '.join(POLICIES)}, got {name!r}")
-    return CheckAndReset(scenario, planner, config or CheckResetConfig(), rng)
+    if name == "distance-propagation":
+        return DistancePropagation(scenario, dp_config or DistancePropagationConfig())
+    cls = {"check-and-reset": CheckAndReset, "plan-once": PlanOnce, "replan-every-step": ReplanEveryStep}[name]
+    return cls(scenario, planner, config or CheckResetConfig(), rng)
 
 
 def run_episode(

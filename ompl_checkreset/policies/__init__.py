@@ -7,6 +7,9 @@ from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetCo
 
 POLICIES: dict[str, str] = {
     "check-and-reset": "follow an OMPL plan; stop, check and replan before a footprint could reach it",
+    "distance-propagation": "Willms and Yang's dynamic system: sees all obstacles every step, backs up on collision",
+    "plan-once": "plan with OMPL at the start and never check (what happens without checking)",
+    "replan-every-step": "check and replan with OMPL every step (most information, most cost)",
 }
 
 __all__ = ["POLICIES", "CheckAndReset", "CheckResetConfig", "Policy", "PolicyStats"]

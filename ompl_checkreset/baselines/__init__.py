@@ -1,0 +1,1 @@
+"""Baselines the check-and-reset loop is measured against."""

@@ -1,0 +1,150 @@
+"""The distance-propagation baseline as a policy (Willms and Yang 2006, as the source paper uses it).
+
+The robot sees every obstacle's true position every step (each observation is
+counted as a check: far more knowledge than check-and-reset gets), marks the
+cells an obstacle covers as barriers, updates the distance field by
+``sweeps_per_step`` whole-grid sweeps of the dynamic system (the paper's
+"update frequency"; warm-started from the previous field), and steps toward
+the neighbour its cell points to. When it finds itself in contact with an
+obstacle it backs up toward its last collision-free point, as the source
+paper describes. Collisions are counted by the runner's audit like any other
+policy's.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.baselines.distance_propagation import (
+    _shift,
+    descend,
+    distance_field,
+    jacobi_sweep,
+    move_costs,
+)
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.geometry import discs_hit_static
+from ompl_checkreset.policies.base import PolicyStats
+from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.sensor import Sensor
+
+
+@dataclass(frozen=True)
+class DistancePropagationConfig:
+    """Knobs of the baseline.
+
+    Attributes:
+        sweeps_per_step: whole-grid sweeps of the dynamic system per robot step.
+        clearance_penalty: extra cost of stepping into a free cell next to a
+            barrier (the 2008 follow-up's clearance variant; 0 turns it off).
+    """
+
+    sweeps_per_step: int = 1
+    clearance_penalty: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.sweeps_per_step < 1:
+            raise ConfigError("sweeps_per_step", f"must be >= 1, got {self.sweeps_per_step}")
+        if not (0 <= self.clearance_penalty < math.inf):
+            raise ConfigError("clearance_penalty", f"must be finite and >= 0, got {self.clearance_penalty}")
+
+
+class DistancePropagation:
+    """The baseline policy (see the module docstring)."""
+
+    name = "distance-propagation"
+
+    def __init__(self, scenario: Scenario, config: DistancePropagationConfig):
+        self.scenario = scenario
+        self.config = config
+        self.stats = PolicyStats()
+        h, w = scenario.height, scenario.width
+        cols, rows = np.meshgrid(np.arange(w), np.arange(h))
+        self._centres = np.column_stack([cols.ravel() + 0.5, rows.ravel() + 0.5])
+        # Cells whose centre the robot can occupy without touching the static map.
+        self._static_free = ~discs_hit_static(self._centres, scenario.robot_radius, scenario.blocked).reshape(h, w)
+        gx, gy = (min(int(c), n - 1) for c, n in zip(scenario.goal, (w, h), strict=True))
+        self._goal_cell = (gx, gy)
+        self._target = np.zeros((h, w), dtype=bool)
+        self._target[gy, gx] = True
+        self._values: NDArray | None = None
+        self._last_free: NDArray | None = None
+
+    def _free_now(self, positions: NDArray) -> NDArray[np.bool_]:
+        """Free cells given the obstacles' true positions (centre discs touching none)."""
+        sc = self.scenario
+        free = self._static_free.copy()
+        reach = sc.obstacle_radius + sc.robot_radius
+        for x, y in positions:
+            c0, c1 = max(0, int(x - reach - 1)), min(sc.width, int(x + reach + 1) + 1)
+            r0, r1 = max(0, int(y - reach - 1)), min(sc.height, int(y + reach + 1) + 1)
+            xs = np.arange(c0, c1) + 0.5
+            ys = np.arange(r0, r1) + 0.5
+            near = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2 < reach * reach
+            free[r0:r1, c0:c1] &= ~near
+        free[self._goal_cell[1], self._goal_cell[0]] |= self._static_free[self._goal_cell[1], self._goal_cell[0]]
+        return free
+
+    def _costs(self, free: NDArray[np.bool_]) -> list[NDArray]:
+        costs = move_costs(free)
+        if self.config.clearance_penalty > 0:
+            blocked = ~free
+            near = np.zeros_like(free)
+            for dr in (-1, 0, 1):
+                for dc in (-1, 0, 1):
+                    near |= _shift(blocked, dr, dc, True)
+            penalty = np.where(near & free, self.config.clearance_penalty, 0.0)
+            costs = [c + penalty for c in costs]
+        return costs
+
+    def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
+        """The initial survey and a converged field."""
+        obs = sensor.survey()
+        free = self._free_now(obs.positions)
+        t0 = time.perf_counter()
+        if self.config.clearance_penalty > 0:
+            self._values, _ = distance_field(free, [self._goal_cell], sweeps=2 * (free.shape[0] + free.shape[1]))
+        else:
+            self._values, _ = distance_field(free, [self._goal_cell])
+        self._values = np.where(free, self._values, np.inf)
+        self.stats.planning_times_s.append(time.perf_counter() - t0)
+        self.stats.planning_steps.append(0)
+        self._last_free = np.asarray(robot_xy, dtype=float).copy()
+
+    def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
+        sc = self.scenario
+        robot = np.asarray(robot_xy, dtype=float)
+        obs = sensor.check(robot)
+        self.stats.checks += 1
+        t0 = time.perf_counter()
+        free = self._free_now(obs.positions)
+        costs = self._costs(free)
+        for _ in range(self.config.sweeps_per_step):
+            self._values = jacobi_sweep(self._values, costs, self._target)
+        self.stats.planning_times_s.append(time.perf_counter() - t0)
+        self.stats.planning_steps.append(round(t / sc.dt))
+        reach = sc.robot_speed * sc.dt
+        d = np.hypot(*(obs.positions - robot).T) if len(obs.positions) else np.empty(0)
+        if np.any(d < sc.obstacle_radius + sc.robot_radius):
+            # In contact: back up toward the previous collision-free point.
+            self.stats.fallback_steps += 1
+            return _toward(robot, self._last_free, reach)
+        self._last_free = robot.copy()
+        cell = (min(int(robot[0]), sc.width - 1), min(int(robot[1]), sc.height - 1))
+        if cell == self._goal_cell:
+            return _toward(robot, np.asarray(sc.goal, dtype=float), reach)
+        nxt = descend(self._values, cell, free)
+        if nxt is None:
+            self.stats.failed_plans += 1
+            return robot.copy()  # no finite neighbour: wait for the field to recover
+        return _toward(robot, np.array([nxt[0] + 0.5, nxt[1] + 0.5]), reach)
+
+
+def _toward(p: NDArray, q: NDArray, reach: float) -> NDArray:
+    d = math.dist(p, q)
+    return q.copy() if d <= reach else p + (q - p) * (reach / d)
