@@ -26,7 +26,7 @@ SQRT2 = math.sqrt(2.0)
 MOVES = [(dr, dc, SQRT2 if dr and dc else 1.0) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
 
 
-def _shift(a: NDArray, dr: int, dc: int, fill) -> NDArray:
+def shift(a: NDArray, dr: int, dc: int, fill) -> NDArray:
     """``out[r, c] = a[r + dr, c + dc]`` (``fill`` outside the array)."""
     h, w = a.shape
     out = np.full_like(a, fill)
@@ -42,9 +42,9 @@ def move_costs(free: NDArray[np.bool_]) -> list[NDArray[np.float64]]:
     orthogonal neighbours free), ``inf`` elsewhere."""
     out = []
     for dr, dc, step in MOVES:
-        ok = free & _shift(free, dr, dc, False)
+        ok = free & shift(free, dr, dc, False)
         if dr and dc:
-            ok &= _shift(free, dr, 0, False) & _shift(free, 0, dc, False)
+            ok &= shift(free, dr, 0, False) & shift(free, 0, dc, False)
         out.append(np.where(ok, step, np.inf))
     return out
 

@@ -21,11 +21,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.baselines.distance_propagation import (
-    _shift,
     descend,
     distance_field,
     jacobi_sweep,
     move_costs,
+    shift,
 )
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static
@@ -97,7 +97,7 @@ class DistancePropagation:
             near = np.zeros_like(free)
             for dr in (-1, 0, 1):
                 for dc in (-1, 0, 1):
-                    near |= _shift(blocked, dr, dc, True)
+                    near |= shift(blocked, dr, dc, True)
             penalty = np.where(near & free, self.config.clearance_penalty, 0.0)
             costs = [c + penalty for c in costs]
         return costs
