@@ -134,17 +134,25 @@ def _native_stdout_to_stderr() -> Iterator[None]:
         os.close(saved)
 
 
+def _policy_config(args: argparse.Namespace):
+    """The loop's config from --horizon (the distance-propagation baseline has its own defaults)."""
+    from ompl_checkreset.policies import CheckResetConfig
+
+    if args.policy == "distance-propagation":
+        return None
+    return CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.planning import PlannerConfig, set_ompl_verbosity
-    from ompl_checkreset.policies import CheckResetConfig
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
     set_ompl_verbosity(args.verbose)
     sc = _scenario(args)
     pconf = PlannerConfig(planner=args.planner)
-    cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+    cconf = _policy_config(args)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}") as rec:
         result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec)
@@ -194,7 +202,6 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 def _cmd_compare(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.planning import PlannerConfig, planner_spec, set_ompl_verbosity
-    from ompl_checkreset.policies import CheckResetConfig
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
@@ -208,7 +215,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if len(set(names)) != len(names):
         raise ConfigError("planners", "must not repeat a planner")
     sc = _scenario(args)
-    cconf = CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+    cconf = _policy_config(args)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     # The world's stream does not depend on planning: every planner meets the same obstacle motion.
     with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names) as rec:

@@ -128,8 +128,7 @@ def make_policy(
     scenario: Scenario,
     planner: PlannerConfig,
     rng: np.random.Generator,
-    config: CheckResetConfig | None = None,
-    dp_config=None,
+    config=None,
 ):
     """The policy called ``name``."""
     from ompl_checkreset.policies.distance_propagation import DistancePropagation, DistancePropagationConfig
@@ -137,8 +136,11 @@ def make_policy(
 
     if name not in POLICIES:
         raise ConfigError("policy", f"must be one of {', '.join(POLICIES)}, got {name!r}")
+    want = DistancePropagationConfig if name == "distance-propagation" else CheckResetConfig
+    if config is not None and not isinstance(config, want):
+        raise ConfigError("policy_config", f"policy {name} takes a {want.__name__}, got {type(config).__name__}")
     if name == "distance-propagation":
-        return DistancePropagation(scenario, dp_config or DistancePropagationConfig())
+        return DistancePropagation(scenario, config or DistancePropagationConfig())
     cls = {"check-and-reset": CheckAndReset, "plan-once": PlanOnce, "replan-every-step": ReplanEveryStep}[name]
     return cls(scenario, planner, config or CheckResetConfig(), rng)
 
@@ -148,7 +150,7 @@ def run_episode(
     planner: str | PlannerConfig = "RRTConnect",
     policy: str = "check-and-reset",
     *,
-    policy_config: CheckResetConfig | None = None,
+    policy_config=None,
     recording=None,
     recording_prefix: str = "",
 ) -> EpisodeResult:
@@ -158,7 +160,8 @@ def run_episode(
         scenario: the world and its seed.
         planner: registry name or a full :class:`PlannerConfig`.
         policy: policy name (see :data:`ompl_checkreset.policies.POLICIES`).
-        policy_config: knobs of the check-and-reset loop.
+        policy_config: the policy's knobs: a ``CheckResetConfig`` (check-and-reset,
+            plan-once, replan-every-step) or a ``DistancePropagationConfig``.
         recording: a ``rerun.RecordingStream`` to record the episode into
             (docs/recordings.md); also written when the episode raises.
         recording_prefix: entity-path root for this episode in the recording.
