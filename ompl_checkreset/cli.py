@@ -76,6 +76,20 @@ def _build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument("--json", action="store_true", help="print one JSON object per planner")
     _add_scenario_args(cmp_)
 
+    bench = sub.add_parser("bench", help="sweep planners x policies x scenarios x seeds, crash-proof and parallel")
+    bench.add_argument("--planners", default=DEFAULT_PLANNER,
+                       help=f"comma-separated planner names, or 'all' (default: {DEFAULT_PLANNER})")
+    bench.add_argument("--policies", default="check-and-reset", help="comma-separated policy names")
+    bench.add_argument("--scenarios", default="paper", help="comma-separated presets or .toml files (default: paper)")
+    bench.add_argument("--seeds", default="0:20", help="A:B (A to B-1), or a comma-separated list (default: 0:20)")
+    bench.add_argument("--out", default="bench-results", metavar="DIR",
+                       help="results folder; finished rows there are skipped (default: bench-results)")
+    bench.add_argument("--jobs", type=int, default=1, help="local worker processes (default: 1)")
+    bench.add_argument("--dask", metavar="ADDRESS", help="run on a dask.distributed scheduler instead")
+    bench.add_argument("--timeout", type=_positive_float, default=120.0, metavar="S",
+                       help="wall-clock limit per episode, seconds (default: 120)")
+    bench.add_argument("--quiet", action="store_true", help="no progress bar")
+
     sub.add_parser("planners", help="list the OMPL planners and their known problems")
     sub.add_parser("policies", help="list the policies")
     sub.add_parser("presets", help="list the preset scenarios")
@@ -231,6 +245,24 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from ompl_checkreset.bench import sweep
+
+    try:
+        rows = sweep(args.planners, args.policies, args.scenarios, args.seeds, out=args.out, jobs=args.jobs,
+                     dask=args.dask, timeout_s=args.timeout, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"ompl-checkreset: interrupted; finished episodes are in {os.path.join(args.out, 'results.csv')}, "
+              "run the same command to resume", file=sys.stderr)
+        return 130
+    bad = sum(r["status"] != "ok" for r in rows)
+    with open(os.path.join(args.out, "summary.md")) as f:
+        print(f.read(), end="")
+    print(f"\n{len(rows)} episodes ({bad} crashed, timed out or failed) in {args.out}: results.csv, "
+          "results.parquet, summary.md, plots/, ompl/*.log")
+    return 0
+
+
 def _cmd_planners() -> int:
     from ompl_checkreset.planning import DEFAULT_PLANNER, PLANNERS
 
@@ -265,6 +297,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_replay(args)
         if args.command == "compare":
             return _cmd_compare(args)
+        if args.command == "bench":
+            return _cmd_bench(args)
         if args.command == "planners":
             return _cmd_planners()
         if args.command == "policies":

@@ -153,6 +153,7 @@ def run_episode(
     policy_config=None,
     recording=None,
     recording_prefix: str = "",
+    refuse_known_crashes: bool = True,
 ) -> EpisodeResult:
     """Run one episode; a pure function of ``scenario`` (its seed included) and the configs.
 
@@ -165,13 +166,16 @@ def run_episode(
         recording: a ``rerun.RecordingStream`` to record the episode into
             (docs/recordings.md); also written when the episode raises.
         recording_prefix: entity-path root for this episode in the recording.
+        refuse_known_crashes: raise :class:`ConfigError` for a planner the
+            registry marks as crashing (the benchmark's isolated workers turn
+            this off and record the crash).
 
     Returns:
         the metrics, with ``.trace`` holding the arrays per step.
     """
     wall0 = time.perf_counter()
     pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
-    if planner_spec(pconf.planner).crashes:
+    if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
                           "choose another (see `ompl-checkreset planners`)")
     for w in scenario.warnings():

@@ -12,4 +12,7 @@ POLICIES: dict[str, str] = {
     "replan-every-step": "check and replan with OMPL every step (most information, most cost)",
 }
 
-__all__ = ["POLICIES", "CheckAndReset", "CheckResetConfig", "Policy", "PolicyStats"]
+# Policies that never call an OMPL planner (a sweep runs them once per scenario and seed).
+PLANNERLESS: frozenset[str] = frozenset({"distance-propagation"})
+
+__all__ = ["PLANNERLESS", "POLICIES", "CheckAndReset", "CheckResetConfig", "Policy", "PolicyStats"]

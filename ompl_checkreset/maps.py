@@ -1,0 +1,676 @@
+"""Static maps: Moving AI and ROS map_server files, generators, default endpoints, connectivity.
+
+Conventions are those of :mod:`ompl_checkreset.geometry`: a map is a bool array
+``[height, width]``, ``True`` = blocked, indexed ``[row = y, col = x]``; row ``i``
+covers ``y in [i, i+1)`` and the world is ``[0, width] x [0, height]`` in cells.
+One map cell (Moving AI character, ROS pixel) is one cell. Errors are
+:class:`ConfigError` with field ``"map"``, ``"scen"`` or ``"scen_index"``.
+See ``docs/maps.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
+from PIL import Image
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import depth_first_order
+
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.geometry import discs_hit_static, segments_hit_static, static_raster
+
+MOVINGAI_PASSABLE = ".GS"
+MOVINGAI_BLOCKED = "@OTW"
+ROS_MODES = ("trinary", "scale", "raw")
+ROS_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
+MAP_SUFFIXES = (".map", ".yaml", ".yml")
+# The check-and-reset policy's default planning raster (CheckResetConfig.cells_per_unit)
+# and the reach of planning.attach_point.
+CELLS_PER_UNIT = 2
+ATTACH_REACH = 3.0
+_SCEN_FIELDS = "bucket, map, map width, map height, start x, start y, goal x, goal y, optimal length"
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+Point = tuple[float, float]
+
+
+# -- the map -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """A static map read from a file.
+
+    Attributes:
+        blocked: bool ``[height, width]``, ``True`` = blocked, read-only.
+        source: the file it was read from.
+        resolution: metres per cell in the source (ROS); 1.0 for Moving AI. For
+            reference only: the simulator works in cells.
+        origin: ``(x, y, yaw)`` of the map's lower-left pixel in the source's
+            frame (ROS); zeros for Moving AI. For reference only.
+        name: the file's stem.
+    """
+
+    blocked: NDArray[np.bool_] = field(repr=False)
+    source: str
+    resolution: float = 1.0
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        m = _as_map(self.blocked).copy()
+        m.setflags(write=False)
+        object.__setattr__(self, "blocked", m)
+
+    @property
+    def height(self) -> int:
+        return int(self.blocked.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.blocked.shape[1])
+
+
+def load_map(path: str | Path) -> GridMap:
+    """Read a map file, by suffix: ``.map`` (Moving AI) or ``.yaml`` / ``.yml`` (ROS map_server)."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix == ".map":
+        return GridMap(read_movingai_map(p), source=str(p), name=p.stem)
+    if suffix in (".yaml", ".yml"):
+        return read_ros_map(p)
+    raise ConfigError(
+        "map", f"unknown map file type {suffix or '(no suffix)'!r} for {str(p)!r}; allowed: {', '.join(MAP_SUFFIXES)}"
+    )
+
+
+def _as_map(blocked: Any) -> NDArray[np.bool_]:
+    m = np.asarray(blocked)
+    if m.ndim != 2 or m.dtype != bool or m.size == 0:
+        raise ConfigError(
+            "map", f"must be a non-empty 2-D bool array [height, width] (True = blocked), got {m.dtype} {m.shape}"
+        )
+    return m
+
+
+def _read_lines(path: str | Path, field_name: str) -> list[str]:
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise ConfigError(field_name, f"cannot read {str(p)!r}: {e.strerror or e}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ConfigError(field_name, f"{str(p)!r} is not a text file (byte {e.start} is not UTF-8)") from None
+    # Not str.splitlines: it would also split at form feeds and other odd characters.
+    lines = [line.removesuffix("\r") for line in text.split("\n")]
+    if lines[-1] == "":
+        lines.pop()  # the newline ending the last line
+    return lines
+
+
+# -- Moving AI ---------------------------------------------------------------------
+
+
+def read_movingai_map(path: str | Path) -> NDArray[np.bool_]:
+    """A Moving AI ``.map`` file as a bool array; file row 0 is array row 0 (``y in [0, 1)``).
+
+    ``.``, ``G``, ``S`` are passable, ``@``, ``O``, ``T``, ``W`` blocked. Rows must be
+    exactly ``width`` characters (trailing whitespace ignored); lines after the
+    ``height`` rows are ignored.
+    """
+    lines = _read_lines(path, "map")
+    where = str(path)
+
+    def fail(lineno: int | str, message: str) -> ConfigError:
+        return ConfigError("map", f"{where!r} line {lineno}: {message}")
+
+    def line(i: int) -> str:
+        return lines[i] if i < len(lines) else ""
+
+    if line(0).split() != ["type", "octile"]:
+        raise fail(1, f"expected 'type octile' (Moving AI header), got {line(0)!r}")
+    size: dict[str, int] = {}
+    for i in (1, 2):
+        words = line(i).split()
+        if len(words) != 2 or words[0] not in ("height", "width") or words[0] in size:
+            missing = " or ".join(f"'{k} N'" for k in ("height", "width") if k not in size)
+            raise fail(i + 1, f"expected {missing}, got {line(i)!r}")
+        try:
+            value = int(words[1])
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise fail(i + 1, f"{words[0]} must be a positive integer, got {words[1]!r}")
+        size[words[0]] = value
+    if line(3).strip() != "map":
+        raise fail(4, f"expected 'map', got {line(3)!r}")
+    h, w = size["height"], size["width"]
+    rows = [r.rstrip() for r in lines[4 : 4 + h]]
+    if len(rows) < h:
+        raise fail(len(lines) + 1, f"expected {h} map rows (height {h}), the file ends after {len(rows)}")
+    allowed = set(MOVINGAI_PASSABLE + MOVINGAI_BLOCKED)
+    for i, row in enumerate(rows):
+        bad = set(row) - allowed
+        if bad:
+            col = min(row.index(c) for c in bad)
+            raise fail(
+                f"{5 + i}, column {col + 1}",
+                f"unknown character {row[col]!r}; allowed: "
+                f"{' '.join(MOVINGAI_PASSABLE)} (passable), {' '.join(MOVINGAI_BLOCKED)} (blocked)",
+            )
+        if len(row) != w:
+            raise fail(5 + i, f"row has {len(row)} characters, width is {w}")
+    codes = np.frombuffer("".join(rows).encode("ascii"), dtype=np.uint8).reshape(h, w)
+    return np.isin(codes, np.frombuffer(MOVINGAI_BLOCKED.encode("ascii"), dtype=np.uint8))
+
+
+@dataclass(frozen=True)
+class ScenEntry:
+    """One Moving AI scenario line; ``start`` and ``goal`` are cells ``(x, y)`` of the map."""
+
+    bucket: int
+    map: str
+    width: int
+    height: int
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_length: float
+
+    def endpoints(self) -> tuple[Point, Point]:
+        """World start and goal: the centres ``(x + 0.5, y + 0.5)`` of the start and goal cells."""
+        return (self.start[0] + 0.5, self.start[1] + 0.5), (self.goal[0] + 0.5, self.goal[1] + 0.5)
+
+
+def read_movingai_scen(path: str | Path) -> list[ScenEntry]:
+    """A Moving AI ``.scen`` file (``version 1``): one :class:`ScenEntry` per non-blank line."""
+    lines = _read_lines(path, "scen")
+    where = str(path)
+
+    def fail(lineno: int, message: str) -> ConfigError:
+        return ConfigError("scen", f"{where!r} line {lineno}: {message}")
+
+    first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
+    if first is None or lines[first].split() not in (["version", "1"], ["version", "1.0"]):
+        got = lines[first] if first is not None else "an empty file"
+        raise fail(1 if first is None else first + 1, f"expected 'version 1' (Moving AI scenario), got {got!r}")
+    out = []
+    for i in range(first + 1, len(lines)):
+        ln = lines[i]
+        if not ln.strip():
+            continue
+        parts = ln.split("\t")
+        if len(parts) != 9:
+            parts = ln.split()
+        if len(parts) != 9:
+            raise fail(i + 1, f"expected 9 tab-separated fields ({_SCEN_FIELDS}), got {len(parts)}")
+        try:
+            bucket, width, height, sx, sy, gx, gy = (int(parts[k]) for k in (0, 2, 3, 4, 5, 6, 7))
+            length = float(parts[8])
+        except ValueError:
+            raise fail(i + 1, f"fields 1, 3-8 must be integers and field 9 a number ({_SCEN_FIELDS})") from None
+        if width < 1 or height < 1:
+            raise fail(i + 1, f"map width and height must be positive, got {width} x {height}")
+        for what, x, y in (("start", sx, sy), ("goal", gx, gy)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise fail(i + 1, f"{what} ({x}, {y}) must be a cell of the {width} x {height} map")
+        if not (math.isfinite(length) and length >= 0 and bucket >= 0):
+            raise fail(i + 1, f"bucket must be >= 0 and optimal length a finite number >= 0, got {bucket}, {length}")
+        out.append(ScenEntry(bucket, parts[1].strip(), width, height, (sx, sy), (gx, gy), length))
+    return out
+
+
+def select_scen(entries: list[ScenEntry], index: int, blocked: NDArray[np.bool_] | None = None) -> ScenEntry:
+    """Entry ``index`` of a scenario file, checked against the map's size when ``blocked`` is given."""
+    n = len(entries)
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < n:
+        allowed = f"an integer in [0, {n - 1}]" if n else "nothing (the scenario file has no entries)"
+        raise ConfigError("scen_index", f"must be {allowed}, got {index!r}")
+    e = entries[int(index)]
+    if blocked is not None:
+        h, w = _as_map(blocked).shape
+        if (e.width, e.height) != (w, h):
+            raise ConfigError(
+                "scen", f"entry {index} is for a {e.width} x {e.height} map ({e.map}), the map is {w} x {h}"
+            )
+    return e
+
+
+# -- ROS map_server ----------------------------------------------------------------
+
+
+def _number(where: str, doc: dict, key: str) -> float:
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError("map", f"{where}: {key} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _check_thresholds(where: str, occupied: float, free: float) -> None:
+    if not (0.0 <= free < occupied <= 1.0):
+        raise ConfigError(
+            "map",
+            f"{where}: thresholds must satisfy 0 <= free_thresh < occupied_thresh <= 1, "
+            f"got free_thresh {free:g}, occupied_thresh {occupied:g}",
+        )
+
+
+def read_ros_map(path: str | Path) -> GridMap:
+    """A ROS map_server map (YAML beside a PGM or PNG), flipped so that array row 0 is the image's bottom row.
+
+    Cells that ROS would publish as free (0) are free; occupied (100), unknown
+    (-1) and partial occupancies (1..99, ``scale`` mode) are blocked.
+    """
+    p = Path(path)
+    where = repr(str(p))
+    text = "\n".join(_read_lines(p, "map"))
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError("map", f"malformed YAML in {where}{at}: {getattr(e, 'problem', None) or e}") from None
+    if not isinstance(doc, dict):
+        raise ConfigError("map", f"{where} must be a YAML mapping with keys {', '.join(ROS_REQUIRED)} (mode optional)")
+    missing = [k for k in ROS_REQUIRED if k not in doc]
+    if missing:
+        raise ConfigError(
+            "map", f"{where} lacks {', '.join(missing)}; required: {', '.join(ROS_REQUIRED)} (mode optional)"
+        )
+    image = doc["image"]
+    if not isinstance(image, str) or not image.strip():
+        raise ConfigError("map", f"{where}: image must be a file name, got {image!r}")
+    resolution = _number(where, doc, "resolution")
+    if resolution <= 0:
+        raise ConfigError("map", f"{where}: resolution must be > 0, got {resolution:g}")
+    origin = doc["origin"]
+    if not isinstance(origin, list) or len(origin) != 3:
+        raise ConfigError("map", f"{where}: origin must be [x, y, yaw], got {origin!r}")
+    origin_t = tuple(_number(where, {"origin": v}, "origin") for v in origin)
+    negate = doc["negate"]
+    if negate not in (0, 1) or not isinstance(negate, (int, bool)):
+        raise ConfigError("map", f"{where}: negate must be 0 or 1, got {negate!r}")
+    occupied = _number(where, doc, "occupied_thresh")
+    free = _number(where, doc, "free_thresh")
+    _check_thresholds(where, occupied, free)
+    mode = doc.get("mode", "trinary")
+    if mode not in ROS_MODES:
+        raise ConfigError("map", f"{where}: mode must be one of {', '.join(ROS_MODES)}, got {mode!r}")
+    image_path = Path(image)
+    if not image_path.is_absolute():
+        image_path = p.parent / image_path
+    pixels = _read_image(image_path, where)
+    occ = ros_occupancy(pixels, mode=mode, negate=bool(negate), occupied_thresh=occupied, free_thresh=free)
+    return GridMap(occ != 0, source=str(p), resolution=resolution, origin=origin_t, name=p.stem)
+
+
+def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
+    try:
+        with Image.open(path) as im:
+            im.load()
+            mode = im.mode
+            if mode == "1":
+                im = im.convert("L")
+            elif mode in ("LA", "PA") or (mode == "P" and "transparency" in im.info):
+                # SDL_image, which ROS map_server uses, expands grey + alpha to RGBA.
+                im = im.convert("RGBA")
+            elif mode == "P":
+                im = im.convert("RGB")
+            elif mode not in ("L", "RGB", "RGBA"):
+                raise ConfigError(
+                    "map", f"{str(path)!r} (image of {where}): 8-bit L, LA, P, RGB or RGBA images only, got mode {mode}"
+                )
+            return np.asarray(im, dtype=np.uint8)
+    except FileNotFoundError:
+        raise ConfigError("map", f"image file {str(path)!r} of {where} does not exist") from None
+    except (OSError, ValueError, Image.DecompressionBombError) as e:
+        raise ConfigError("map", f"cannot read image {str(path)!r} of {where}: {e}") from None
+
+
+def ros_occupancy(
+    pixels: ArrayLike, *, mode: str = "trinary", negate: bool = False, occupied_thresh: float, free_thresh: float
+) -> NDArray[np.int8]:
+    """What ROS 1 map_server publishes for an image, as ``[height, width]`` int8, row 0 = the image's bottom row.
+
+    ``pixels``: uint8 ``[h, w]`` or ``[h, w, 1 | 3 | 4]`` (RGBA: alpha last). Values:
+    100 occupied, 0 free, -1 unknown; ``scale`` mode gives 0..98 between the
+    thresholds; ``raw`` gives the (negated) pixel value itself as int8.
+    """
+    px = np.asarray(pixels)
+    if px.ndim == 2:
+        px = px[:, :, None]
+    if px.ndim != 3 or px.shape[2] not in (1, 3, 4) or px.dtype != np.uint8 or px.size == 0:
+        raise ConfigError("map", f"pixels must be uint8 [h, w] or [h, w, 1|3|4], got {px.dtype} {px.shape}")
+    if mode not in ROS_MODES:
+        raise ConfigError("map", f"mode must be one of {', '.join(ROS_MODES)}, got {mode!r}")
+    _check_thresholds("ros_occupancy", occupied_thresh, free_thresh)
+    n = px.shape[2]
+    # map_server (image_loader.cpp): a plain mean of the channels (not luma); the
+    # alpha channel joins the mean in trinary mode only; "alpha" is the last
+    # channel of any multi-channel image (so the blue channel of an RGB image).
+    n_avg = n if (mode == "trinary" or n != 4) else n - 1
+    color = px[:, :, :n_avg].astype(np.int64).sum(axis=2) / float(n_avg)
+    alpha = px[:, :, -1] if n > 1 else np.ones(px.shape[:2], dtype=np.uint8)
+    if negate:
+        color = 255.0 - color
+    if mode == "raw":
+        value = color.astype(np.uint8).view(np.int8)  # C's double -> unsigned char -> int8
+    else:
+        occ = (255.0 - color) / 255.0
+        value = np.where(occ > occupied_thresh, 100, np.where(occ < free_thresh, 0, -1)).astype(np.int8)
+        if mode == "scale":
+            partial = (value == -1) & (alpha >= 1)
+            ratio = (occ[partial] - free_thresh) / (occupied_thresh - free_thresh)
+            value[partial] = (99.0 * ratio).astype(np.int8)
+    return np.ascontiguousarray(value[::-1])
+
+
+# -- generators ----------------------------------------------------------------------
+
+
+def _int_arg(name: str, value: Any, low: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ConfigError(name, f"must be an integer >= {low}, got {value!r}")
+    return int(value)
+
+
+def _spans(total: int, cell: int, wall: int) -> tuple[int, NDArray[np.int64]]:
+    """(cells, widths of cell, wall, cell, ..., cell); the last cell takes the remainder."""
+    n = (total + wall) // (cell + wall)
+    widths = np.full(2 * n - 1, wall, dtype=np.int64)
+    widths[::2] = cell
+    widths[-1] += total - int(widths.sum())
+    return n, widths
+
+
+def _spanning_tree(ny: int, nx: int, rng: np.random.Generator) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+    """A random spanning tree of the ``ny x nx`` grid graph by depth-first search from cell (0, 0).
+
+    Returns the open walls: ``east[ny, nx - 1]`` (between (i, j) and (i, j+1)) and
+    ``north[ny - 1, nx]`` (between (i, j) and (i+1, j)).
+    """
+    east = np.zeros((ny, nx - 1), dtype=bool)
+    north = np.zeros((ny - 1, nx), dtype=bool)
+    n = ny * nx
+    if n == 1:
+        return east, north
+    idx = np.arange(n).reshape(ny, nx)
+    a = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    b = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    # scipy's DFS tries a node's neighbours in ascending index order, so random
+    # labels make a randomized DFS, run in compiled code (a Python loop over
+    # 10^6 cells would take seconds).
+    label = rng.permutation(n)
+    g = csr_matrix(
+        (np.ones(2 * a.size, dtype=np.int8), (np.r_[label[a], label[b]], np.r_[label[b], label[a]])), shape=(n, n)
+    )
+    g.sort_indices()
+    _, pred = depth_first_order(g, int(label[0]), directed=True, return_predecessors=True)
+    cell = np.empty(n, dtype=np.int64)
+    cell[label] = np.arange(n)
+    child = np.flatnonzero(pred >= 0)
+    u, v = cell[child], cell[pred[child]]
+    lo, hi = np.minimum(u, v), np.maximum(u, v)
+    vertical = hi - lo == nx
+    north[lo[vertical] // nx, lo[vertical] % nx] = True
+    east[lo[~vertical] // nx, lo[~vertical] % nx] = True
+    return east, north
+
+
+def _layout(ny: int, nx: int, east: NDArray, north: NDArray, rows: NDArray, cols: NDArray) -> NDArray[np.bool_]:
+    """Blocked array of cells and walls: cell blocks free, walls open where ``east`` / ``north`` say."""
+    fine = np.zeros((2 * ny - 1, 2 * nx - 1), dtype=bool)
+    fine[::2, ::2] = True
+    fine[::2, 1::2] = east
+    fine[1::2, ::2] = north
+    return ~np.repeat(np.repeat(fine, rows, axis=0), cols, axis=1)
+
+
+def maze(width: int, height: int, seed: int, corridor: int = 3, wall: int = 1) -> NDArray[np.bool_]:
+    """A perfect maze (randomized depth-first search) filling ``width x height``.
+
+    Corridors are ``corridor`` cells wide and walls ``wall`` thick; the last
+    row and column of corridors absorb the remainder, so they can be wider.
+    The map's border is the outer wall (no wall cells along it).
+    """
+    width, height = _int_arg("width", width, 1), _int_arg("height", height, 1)
+    seed, corridor, wall = _int_arg("seed", seed, 0), _int_arg("corridor", corridor, 1), _int_arg("wall", wall, 1)
+    if corridor > min(width, height):
+        raise ConfigError("corridor", f"must be at most min(width, height) = {min(width, height)}, got {corridor}")
+    rng = np.random.default_rng(seed)
+    nx, cols = _spans(width, corridor, wall)
+    ny, rows = _spans(height, corridor, wall)
+    east, north = _spanning_tree(ny, nx, rng)
+    return _layout(ny, nx, east, north, rows, cols)
+
+
+def rooms(
+    width: int, height: int, seed: int, room: int = 12, door: int = 3, extra_doors: float = 0.2
+) -> NDArray[np.bool_]:
+    """A grid of ``room x room`` rooms, walls 1 cell thick, doors ``door`` cells wide.
+
+    The doors of a random spanning tree of the rooms (randomized depth-first
+    search) connect them all; every other wall gets a door with probability
+    ``extra_doors`` (loops). A door sits at a random place along its wall. The
+    last row and column of rooms absorb the remainder of the size.
+    """
+    width, height = _int_arg("width", width, 1), _int_arg("height", height, 1)
+    seed, room, door = _int_arg("seed", seed, 0), _int_arg("room", room, 1), _int_arg("door", door, 1)
+    if room > min(width, height):
+        raise ConfigError("room", f"must be at most min(width, height) = {min(width, height)}, got {room}")
+    if door > room:
+        raise ConfigError("door", f"must be at most room = {room}, got {door}")
+    if isinstance(extra_doors, bool) or not isinstance(extra_doors, (int, float)) or not 0 <= extra_doors <= 1:
+        raise ConfigError("extra_doors", f"must be a probability in [0, 1], got {extra_doors!r}")
+    rng = np.random.default_rng(seed)
+    nx, cols = _spans(width, room, 1)
+    ny, rows = _spans(height, room, 1)
+    east, north = _spanning_tree(ny, nx, rng)
+    east |= rng.random(east.shape) < extra_doors
+    north |= rng.random(north.shape) < extra_doors
+    blocked = _layout(ny, nx, np.zeros_like(east), np.zeros_like(north), rows, cols)
+    starts_r = np.concatenate([[0], np.cumsum(rows)[:-1]])[::2]  # first row of each room row
+    starts_c = np.concatenate([[0], np.cumsum(cols)[:-1]])[::2]
+    len_r, len_c = rows[::2], cols[::2]
+    steps = np.arange(door)
+    # East walls: the wall column right after room column j, the door along room row i.
+    off = np.floor(rng.random(east.shape) * (len_r[:, None] - door + 1)).astype(np.int64)
+    i, j = np.nonzero(east)
+    y = (starts_r[i] + off[i, j])[:, None] + steps
+    x = np.broadcast_to((starts_c[j] + len_c[j])[:, None], y.shape)
+    blocked[y, x] = False
+    off = np.floor(rng.random(north.shape) * (len_c[None, :] - door + 1)).astype(np.int64)
+    i, j = np.nonzero(north)
+    x = (starts_c[j] + off[i, j])[:, None] + steps
+    y = np.broadcast_to((starts_r[i] + len_r[i])[:, None], x.shape)
+    blocked[y, x] = False
+    return blocked
+
+
+# -- endpoints and connectivity -------------------------------------------------------
+
+
+def min_passage_width(robot_radius: float = 0.5, margin: float = 0.125, cells_per_unit: int = CELLS_PER_UNIT) -> int:
+    """Narrowest straight corridor (whole cells between blocked cells) the planner's raster leaves open."""
+    reach = robot_radius + margin
+    k = cells_per_unit
+    first = math.ceil(reach * k - 1e-12) / k  # first sub-cell edge at least `reach` from the left wall
+    return max(1, math.ceil(first + 1.0 / k + reach - 1e-12))
+
+
+def _check_robot(robot_radius: float, margin: float, cells_per_unit: int) -> tuple[float, float, int]:
+    for name, v in (("robot_radius", robot_radius), ("margin", margin)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+            raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
+    return float(robot_radius), float(margin), _int_arg("cells_per_unit", cells_per_unit, 1)
+
+
+def _kept_range(side: int, r: float, k: int) -> tuple[int, int]:
+    """First and last sub-cell along an axis that holds a robot centre in ``[r, side - r]``.
+
+    As the planner maps a state to its sub-cell (``floor(coordinate * k)``, the far
+    edge into the last one); empty (first > last) when the robot does not fit.
+    """
+    return math.floor(r * k), min(math.floor((side - r) * k), side * k - 1)
+
+
+def _planning_free(blocked: NDArray[np.bool_], r: float, margin: float, k: int) -> NDArray[np.bool_]:
+    """Sub-cells where the planner may put the robot's centre: off the static raster, inside the bounds."""
+    h, w = blocked.shape
+    free = ~static_raster(blocked, r, k, margin)
+    # static_raster leaves the border to the planner's bounds [r, side - r]; apply them.
+    (r0, r1), (c0, c1) = _kept_range(h, r, k), _kept_range(w, r, k)
+    free[:r0] = False
+    free[max(r1 + 1, 0) :] = False
+    free[:, :c0] = False
+    free[:, max(c1 + 1, 0) :] = False
+    return free
+
+
+def _sub_index(coord: NDArray | float, side: int, r: float, k: int) -> NDArray[np.int64]:
+    """Sub-cell index of coordinates in ``[r, side - r]``, as the planner maps them."""
+    lo, hi = _kept_range(side, r, k)
+    hi = max(hi, 0)
+    return np.clip(np.floor(np.asarray(coord, dtype=float) * k).astype(np.int64), min(lo, hi), hi)
+
+
+def _label(free: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    # 8-connected: OMPL checks a motion at points `resolution` apart, so it cuts
+    # the corner where two free sub-cells touch diagonally (safe: the margin is
+    # half that step); it cannot skip a whole blocked sub-cell.
+    labels, n = ndimage.label(free, structure=_EIGHT)
+    return labels, int(n)
+
+
+def default_endpoints(
+    blocked: NDArray[np.bool_],
+    robot_radius: float = 0.5,
+    margin: float = 0.125,
+    *,
+    cells_per_unit: int = CELLS_PER_UNIT,
+) -> tuple[Point, Point]:
+    """Start and goal cell centres near the corners ``(0, 0)`` and ``(width, height)``, connected for the robot.
+
+    Among the components of the planner's free raster that hold at least two
+    free cell centres, the largest (ties: the first in row-major order) is
+    used; the start is its cell centre nearest ``(0, 0)``, the goal its other
+    cell centre nearest ``(width, height)`` (ties: smaller y, then smaller x).
+    """
+    b = _as_map(blocked)
+    r, margin, k = _check_robot(robot_radius, margin, cells_per_unit)
+    h, w = b.shape
+    labels, n = _label(_planning_free(b, r, margin, k))
+    xs, ys = np.arange(w) + 0.5, np.arange(h) + 0.5
+    xs, ys = xs[(xs >= r) & (xs <= w - r)], ys[(ys >= r) & (ys <= h - r)]
+    cand = labels[np.ix_(_sub_index(ys, h, r, k), _sub_index(xs, w, r, k))] if xs.size and ys.size else labels[:0, :0]
+    counts = np.bincount(cand.ravel(), minlength=n + 1)
+    counts[0] = 0
+    if n == 0 or counts.max() < 2:
+        raise ConfigError(
+            "map",
+            f"has no two connected free cell centres for a robot of radius {r:g} (planning margin {margin:g}); "
+            f"passages must be at least {min_passage_width(r, margin, k)} cells wide",
+        )
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    best = int(np.argmax(np.where(counts >= 2, sizes, -1)))
+    rr, cc = np.nonzero(cand == best)  # row-major: ties go to smaller y, then smaller x
+    px, py = xs[cc], ys[rr]
+    s = int(np.argmin(px**2 + py**2))
+    d_goal = (px - w) ** 2 + (py - h) ** 2
+    d_goal[s] = np.inf
+    g = int(np.argmin(d_goal))
+    return (float(px[s]), float(py[s])), (float(px[g]), float(py[g]))
+
+
+def _point(name: str, value: Any) -> Point:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"must be two numbers (x, y) in cells, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(name, f"must be finite, got {value!r}")
+    return x, y
+
+
+def _components_at(
+    labels: NDArray[np.int32], blocked: NDArray[np.bool_], p: Point, r: float, k: int
+) -> set[int]:
+    """Components the planner can start from at ``p``: its sub-cell's, or, when that
+    one is blocked, those of free sub-cells within ATTACH_REACH joined to ``p`` by
+    an exactly valid straight motion (as ``planning.attach_point`` does)."""
+    h, w = blocked.shape
+    row, col = int(_sub_index(p[1], h, r, k)), int(_sub_index(p[0], w, r, k))
+    if labels[row, col]:
+        return {int(labels[row, col])}
+    r0, r1 = max(0, math.floor((p[1] - ATTACH_REACH) * k)), min(h * k, math.ceil((p[1] + ATTACH_REACH) * k) + 1)
+    c0, c1 = max(0, math.floor((p[0] - ATTACH_REACH) * k)), min(w * k, math.ceil((p[0] + ATTACH_REACH) * k) + 1)
+    window = labels[r0:r1, c0:c1]
+    cy = (np.arange(r0, r1) + 0.5) / k
+    cx = (np.arange(c0, c1) + 0.5) / k
+    near = (window > 0) & ((cy[:, None] - p[1]) ** 2 + (cx[None, :] - p[0]) ** 2 <= ATTACH_REACH**2)
+    ii, jj = np.nonzero(near)
+    if ii.size == 0:
+        return set()
+    q = np.stack([cx[jj], cy[ii]], axis=1)
+    ok = ~segments_hit_static(np.broadcast_to(np.asarray(p), q.shape), q, r, blocked)
+    return {int(v) for v in window[ii[ok], jj[ok]]}
+
+
+def check_connected(
+    blocked: NDArray[np.bool_],
+    start: ArrayLike,
+    goal: ArrayLike,
+    robot_radius: float = 0.5,
+    margin: float = 0.125,
+    *,
+    cells_per_unit: int = CELLS_PER_UNIT,
+) -> None:
+    """Raise :class:`ConfigError` unless the robot can get from ``start`` to ``goal`` through the static map.
+
+    Uses the planner's view: the free sub-cells of ``static_raster(blocked,
+    robot_radius, cells_per_unit, margin)`` inside the bounds ``[r, side - r]``,
+    8-connected. Field ``"start"`` / ``"goal"`` when an endpoint itself is
+    blocked or has no room, ``"map"`` when they are not connected.
+    """
+    b = _as_map(blocked)
+    r, margin, k = _check_robot(robot_radius, margin, cells_per_unit)
+    h, w = b.shape
+    pts = {"start": _point("start", start), "goal": _point("goal", goal)}
+    for name, (x, y) in pts.items():
+        if not (r <= x <= w - r and r <= y <= h - r):
+            raise ConfigError(
+                name,
+                f"must keep the robot (radius {r:g}) inside the map: x in [{r:g}, {w - r:g}], "
+                f"y in [{r:g}, {h - r:g}], got ({x:g}, {y:g})",
+            )
+        if discs_hit_static([(x, y)], r, b)[0]:
+            raise ConfigError(
+                name,
+                f"({x:g}, {y:g}) lies in a blocked cell of the map or too close to one for a robot of radius {r:g}",
+            )
+    labels, _ = _label(_planning_free(b, r, margin, k))
+    found = {}
+    for name, p in pts.items():
+        found[name] = _components_at(labels, b, p, r, k)
+        if not found[name]:
+            raise ConfigError(
+                name,
+                f"({p[0]:g}, {p[1]:g}) has no room for the planner: no free planning cell within {ATTACH_REACH:g} "
+                f"cells in a straight line (robot radius {r:g}, planning margin {margin:g})",
+            )
+    if not found["start"] & found["goal"]:
+        (sx, sy), (gx, gy) = pts["start"], pts["goal"]
+        raise ConfigError(
+            "map",
+            f"start ({sx:g}, {sy:g}) and goal ({gx:g}, {gy:g}) are not connected for a robot of radius {r:g} "
+            f"(planning margin {margin:g}); passages narrower than {min_passage_width(r, margin, k)} cells "
+            "are closed to it",
+        )
