@@ -144,10 +144,7 @@ def read_movingai_map(path: str | Path) -> NDArray[np.bool_]:
         if len(words) != 2 or words[0] not in ("height", "width") or words[0] in size:
             missing = " or ".join(f"'{k} N'" for k in ("height", "width") if k not in size)
             raise fail(i + 1, f"expected {missing}, got {line(i)!r}")
-        try:
-            value = int(words[1])
-        except ValueError:
-            value = 0
+        value = int(words[1]) if words[1].isascii() and words[1].isdigit() else 0
         if value < 1:
             raise fail(i + 1, f"{words[0]} must be a positive integer, got {words[1]!r}")
         size[words[0]] = value
@@ -247,8 +244,7 @@ def select_scen(entries: list[ScenEntry], index: int, blocked: NDArray[np.bool_]
 # -- ROS map_server ----------------------------------------------------------------
 
 
-def _number(where: str, doc: dict, key: str) -> float:
-    v = doc[key]
+def _number(where: str, key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
         raise ConfigError("map", f"{where}: {key} must be a finite number, got {v!r}")
     return float(v)
@@ -288,18 +284,18 @@ def read_ros_map(path: str | Path) -> GridMap:
     image = doc["image"]
     if not isinstance(image, str) or not image.strip():
         raise ConfigError("map", f"{where}: image must be a file name, got {image!r}")
-    resolution = _number(where, doc, "resolution")
+    resolution = _number(where, "resolution", doc["resolution"])
     if resolution <= 0:
         raise ConfigError("map", f"{where}: resolution must be > 0, got {resolution:g}")
     origin = doc["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
         raise ConfigError("map", f"{where}: origin must be [x, y, yaw], got {origin!r}")
-    origin_t = tuple(_number(where, {"origin": v}, "origin") for v in origin)
+    x0, y0, yaw = (_number(where, "origin", v) for v in origin)
     negate = doc["negate"]
     if negate not in (0, 1) or not isinstance(negate, (int, bool)):
         raise ConfigError("map", f"{where}: negate must be 0 or 1, got {negate!r}")
-    occupied = _number(where, doc, "occupied_thresh")
-    free = _number(where, doc, "free_thresh")
+    occupied = _number(where, "occupied_thresh", doc["occupied_thresh"])
+    free = _number(where, "free_thresh", doc["free_thresh"])
     _check_thresholds(where, occupied, free)
     mode = doc.get("mode", "trinary")
     if mode not in ROS_MODES:
@@ -309,7 +305,7 @@ def read_ros_map(path: str | Path) -> GridMap:
         image_path = p.parent / image_path
     pixels = _read_image(image_path, where)
     occ = ros_occupancy(pixels, mode=mode, negate=bool(negate), occupied_thresh=occupied, free_thresh=free)
-    return GridMap(occ != 0, source=str(p), resolution=resolution, origin=origin_t, name=p.stem)
+    return GridMap(occ != 0, source=str(p), resolution=resolution, origin=(x0, y0, yaw), name=p.stem)
 
 
 def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
@@ -329,6 +325,8 @@ def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
                     "map", f"{str(path)!r} (image of {where}): 8-bit L, LA, P, RGB or RGBA images only, got mode {mode}"
                 )
             return np.asarray(im, dtype=np.uint8)
+    except ConfigError:
+        raise
     except FileNotFoundError:
         raise ConfigError("map", f"image file {str(path)!r} of {where} does not exist") from None
     except (OSError, ValueError, Image.DecompressionBombError) as e:
@@ -341,8 +339,8 @@ def ros_occupancy(
     """What ROS 1 map_server publishes for an image, as ``[height, width]`` int8, row 0 = the image's bottom row.
 
     ``pixels``: uint8 ``[h, w]`` or ``[h, w, 1 | 3 | 4]`` (RGBA: alpha last). Values:
-    100 occupied, 0 free, -1 unknown; ``scale`` mode gives 0..98 between the
-    thresholds; ``raw`` gives the (negated) pixel value itself as int8.
+    100 occupied, 0 free, -1 unknown; ``scale`` mode gives ``int(99 * ratio)``
+    (0..99) between the thresholds; ``raw`` the (negated) pixel value itself as int8.
     """
     px = np.asarray(pixels)
     if px.ndim == 2:

@@ -70,7 +70,7 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("PRM", anytime=True, threaded=True, note="probabilistic roadmap (threaded: not reproducible)"),
         PlannerSpec("PRMstar", anytime=True, threaded=True, note="PRM* (threaded: not reproducible)"),
         PlannerSpec("AORRTC", anytime=True, crashes=True,
-                    note="segfaults beyond ~150 units and on re-solve in ompl 2.0.1"),
+                    note="segfaults or spins forever on the 500 x 500 world, and on re-solve, in ompl 2.0.1"),
     )
 }
 
