@@ -1,0 +1,6 @@
+image: trinary.pgm
+resolution: 0.05
+origin: [-1.0, 2.5]
+negate: 0
+occupied_thresh: 0.6
+free_thresh: 0.2

@@ -1,0 +1,2 @@
+- trinary.pgm
+- 0.05

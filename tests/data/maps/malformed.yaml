@@ -1,0 +1,2 @@
+image: [trinary.pgm
+resolution: 0.05
