@@ -3,7 +3,7 @@
 The Python API mirrors the CLI::
 
     import ompl_checkreset as ocr
-    result = ocr.run_episode(ocr.presets.preset("paper", seed=3), planner="RRTConnect")
+    result = ocr.run_episode(ocr.preset("paper", seed=3), planner="RRTConnect")
     print(result.summary())
     result.trace.save("run.npz")
 """

@@ -41,6 +41,10 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--height", type=int, help="world height, cells")
     p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start, cells")
     p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="robot goal, cells")
+    p.add_argument("--map", metavar="FILE", help="static map: Moving AI .map or ROS map_server .yaml (docs/maps.md)")
+    p.add_argument("--scen", metavar="FILE", help="Moving AI .scen file: start and goal from one of its lines")
+    p.add_argument("--scen-index", type=int, metavar="K", help="line of --scen to use (0-based, default 0)")
+    p.add_argument("--map-seed", type=int, metavar="N", help="seed of a generated map (--preset maze or rooms)")
     p.add_argument("--obstacles", type=int, help="number of moving obstacles")
     p.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
     p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
@@ -97,8 +101,20 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
-    sc = load_scenario(args.scenario) if args.scenario else preset(args.preset)
-    changes = {}
+    from ompl_checkreset.scenario import GENERATORS, generated
+
+    if args.scen_index is not None and not args.scen:
+        raise ConfigError("scen_index", "needs --scen FILE.scen")
+    if args.map_seed is not None and (args.scenario or args.preset not in GENERATORS):
+        raise ConfigError("map_seed", f"only for the generated presets {', '.join(GENERATORS)}")
+    if args.scenario:
+        sc = load_scenario(args.scenario)
+    elif args.preset in GENERATORS and not (args.map or args.scen):
+        sc = generated(args.preset, width=args.width, height=args.height, map_seed=args.map_seed or 0)
+        args.width = args.height = None  # used up by the generator
+    else:
+        sc = preset(args.preset)
+    changes: dict = {}
     mapping = {
         "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
         "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
@@ -112,13 +128,42 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         changes["start"] = tuple(args.start)
     if args.goal is not None:
         changes["goal"] = tuple(args.goal)
-    elif "width" in changes or "height" in changes:
+    if args.map or args.scen:
+        if "width" in changes or "height" in changes:
+            raise ConfigError("width", "a map file sets the world's size; leave out --width and --height")
+        return sc.replace(**_map_changes(args, changes))
+    if args.goal is None and ("width" in changes or "height" in changes):
         # A resized world keeps the goal in the corner opposite the start.
         w, h = changes.get("width", sc.width), changes.get("height", sc.height)
         changes["goal"] = (w - 0.5, h - 0.5)
     if ("width" in changes or "height" in changes) and sc.static_map is not None:
         raise ConfigError("width", "cannot resize a scenario with a static map")
     return sc.replace(**changes) if changes else sc
+
+
+def _map_changes(args: argparse.Namespace, changes: dict) -> dict:
+    """The scenario changes of --map and --scen (start and goal from the .scen line unless given)."""
+    from pathlib import Path
+
+    from ompl_checkreset import maps
+    from ompl_checkreset.scenario import with_map
+
+    if not args.scen:
+        return with_map(changes, args.map)
+    entries = maps.read_movingai_scen(args.scen)
+    index = 0 if args.scen_index is None else args.scen_index
+    map_path = args.map
+    if map_path is None:
+        # .scen files name their map relative to the benchmark's root (often "maps/x.map"):
+        # try that beside the .scen file, then the bare file name.
+        named = Path(maps.select_scen(entries, index).map)
+        here = Path(args.scen).parent
+        map_path = str(next((p for p in (here / named, here / named.name) if p.exists()), here / named))
+    grid = maps.load_map(map_path)
+    start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
+    changes.setdefault("start", start)
+    changes.setdefault("goal", goal)
+    return with_map(changes, map_path)
 
 
 def _print_human(summary: dict) -> None:

@@ -178,6 +178,12 @@ def run_episode(
     if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
                           "choose another (see `ompl-checkreset planners`)")
+    if scenario.static_map is not None:
+        from ompl_checkreset.maps import check_connected
+
+        # Before any simulation: a disconnected map is bad input, not a step-limit run.
+        check_connected(scenario.blocked, scenario.start, scenario.goal, scenario.robot_radius,
+                        0.5 * pconf.resolution)
     for w in scenario.warnings():
         log.warning(w)
     # One seed, separate streams: obstacle motion never depends on planning.

@@ -617,7 +617,12 @@ def _components_at(
     ii, jj = np.nonzero(near)
     if ii.size == 0:
         return set()
-    q = np.stack([cx[jj], cy[ii]], axis=1)
+    # Each free sub-cell's point nearest to p (inside it, and inside the robot's
+    # bounds): the planner attaches along any ray, not only to sub-cell centres.
+    # (A lower edge belongs to its sub-cell under floor(); an upper one to the next.)
+    lo = np.stack([(c0 + jj) / k, (r0 + ii) / k], axis=1)
+    hi = lo + 1.0 / k - 1e-6
+    q = np.clip(np.clip(np.asarray(p, dtype=float), lo, hi), r, np.array([w - r, h - r]))
     ok = ~segments_hit_static(np.broadcast_to(np.asarray(p), q.shape), q, r, blocked)
     return {int(v) for v in window[ii[ok], jj[ok]]}
 

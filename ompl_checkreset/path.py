@@ -15,19 +15,24 @@ from numpy.typing import ArrayLike, NDArray
 
 
 def time_parameterize(
-    path: ArrayLike, speed: float, dt: float, t0: float
+    path: ArrayLike, speed: float, dt: float, t0: float, min_durations: ArrayLike | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Arrival times for the vertices of ``path`` starting at ``t0``.
 
     Segment ``i`` takes ``ceil(length_i / (speed * dt))`` steps (at least one
-    for a non-empty segment; zero-length segments are dropped).
+    for a non-empty segment; zero-length segments are dropped unless
+    ``min_durations`` keeps them as waits). With ``min_durations`` (one per
+    segment, time units), a segment takes at least that long, rounded up to
+    whole steps: the planner's own, slower timing.
     """
     p = np.asarray(path, dtype=float).reshape(-1, 2)
     seg = np.hypot(*np.diff(p, axis=0).T)
-    keep = np.concatenate([[True], seg > 1e-12])
+    floor = np.zeros(len(seg)) if min_durations is None else np.asarray(min_durations, dtype=float)
+    keep_seg = (seg > 1e-12) | (floor > 0.5 * dt)
+    keep = np.concatenate([[True], keep_seg])
     p = p[keep]
-    seg = seg[seg > 1e-12]
-    steps = np.maximum(1.0, np.ceil(seg / (speed * dt) - 1e-9))
+    seg, floor = seg[keep_seg], floor[keep_seg]
+    steps = np.maximum(1.0, np.ceil(np.maximum(seg / (speed * dt), floor / dt) - 1e-9))
     times = t0 + dt * np.concatenate([[0.0], np.cumsum(steps)])
     return p, times
 

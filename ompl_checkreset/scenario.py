@@ -212,6 +212,57 @@ def _paper(**kw: Any) -> Scenario:
     return Scenario(**base)
 
 
+def generated(kind: str, /, width: int | None = None, height: int | None = None, map_seed: int = 0,
+              **overrides: Any) -> Scenario:
+    """A ``maze`` or ``rooms`` world (``ompl_checkreset.maps``) with moving obstacles on its free cells.
+
+    The map is a pure function of ``(kind, width, height, map_seed)``; the
+    episode seed (``seed=``) moves the obstacles. Start and goal default to
+    free cells near opposite corners (``maps.default_endpoints``).
+    """
+    from ompl_checkreset import maps
+
+    if kind not in GENERATORS:
+        raise ConfigError("preset", f"generated worlds are {', '.join(GENERATORS)}, got {kind!r}")
+    make, defaults = GENERATORS[kind]
+    w = defaults["width"] if width is None else width
+    h = defaults["height"] if height is None else height
+    for name, v in (("width", w), ("height", h)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 8 <= v <= MAX_SIDE:
+            raise ConfigError(name, f"must be an integer in [8, {MAX_SIDE}] for a generated world, got {v!r}")
+    if isinstance(map_seed, bool) or not isinstance(map_seed, int) or not 0 <= map_seed < 2**63:
+        raise ConfigError("map_seed", f"must be an integer in [0, 2**63), got {map_seed!r}")
+    grid = make(w, h, map_seed)
+    grid.setflags(write=False)
+    base = dict(name=kind, width=w, height=h, static_map=grid, obstacle_count=defaults["obstacle_count"],
+                footprint="disc", spawn_clearance=3.0, max_steps=defaults["max_steps"])
+    if "start" not in overrides or "goal" not in overrides:
+        start, goal = maps.default_endpoints(grid)
+        base.update(start=start, goal=goal)
+    base.update(overrides)
+    return Scenario(**base)
+
+
+def _maze(w: int, h: int, seed: int) -> NDArray[np.bool_]:
+    from ompl_checkreset import maps
+
+    return maps.maze(w, h, seed, corridor=7, wall=2)
+
+
+def _rooms(w: int, h: int, seed: int) -> NDArray[np.bool_]:
+    from ompl_checkreset import maps
+
+    return maps.rooms(w, h, seed, room=40)
+
+
+# kind -> (map generator (width, height, seed), defaults). Corridors and doors are
+# wide enough for the robot to pass an obstacle (a 1-cell passage is impassable).
+GENERATORS: dict[str, tuple[Any, dict[str, int]]] = {
+    "maze": (_maze, dict(width=121, height=121, obstacle_count=12, max_steps=6000)),
+    "rooms": (_rooms, dict(width=160, height=160, obstacle_count=24, max_steps=6000)),
+}
+
+
 # name -> (builder, one-line description). docs/scenarios.md maps each value to the paper.
 PRESETS: dict[str, tuple[Any, str]] = {
     "default": (
@@ -224,6 +275,14 @@ PRESETS: dict[str, tuple[Any, str]] = {
                        footprint="disc", spawn_clearance=3.0, max_steps=2000),
         "100 x 100 with 80 obstacles at half the robot's speed",
     ),
+    "maze": (
+        lambda: generated("maze"),
+        "a generated 121 x 121 maze (corridors 7 cells wide) with 12 moving obstacles",
+    ),
+    "rooms": (
+        lambda: generated("rooms"),
+        "a generated 160 x 160 grid of 40-cell rooms joined by doors, 24 moving obstacles",
+    ),
 }
 
 
@@ -231,6 +290,9 @@ def preset(name: str, /, **overrides: Any) -> Scenario:
     """The named preset scenario, with ``overrides`` applied (``name=`` renames it)."""
     if name not in PRESETS:
         raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}, got {name!r}")
+    if name in GENERATORS and ({"width", "height", "map_seed"} & set(overrides)) and "static_map" not in overrides:
+        # A generated world is regenerated at the size asked for.
+        return generated(name, **overrides)
     sc = PRESETS[name][0]()
     return sc.replace(**overrides) if overrides else sc
 
@@ -247,17 +309,46 @@ def parse_static_map(rows: Any) -> NDArray[np.bool_]:
     return np.array([[c != "." for c in r] for r in rows], dtype=bool)
 
 
-def scenario_from_dict(data: dict[str, Any]) -> Scenario:
-    """Build a scenario from plain values (a TOML table): optional ``preset`` plus field overrides."""
+def with_map(changes: dict[str, Any], path: str | Path) -> dict[str, Any]:
+    """``changes`` plus the static map read from ``path`` (its size too; start and goal
+    near opposite corners unless ``changes`` gives them)."""
+    from ompl_checkreset import maps
+
+    grid = maps.load_map(path)
+    out = dict(changes, static_map=grid.blocked, width=grid.width, height=grid.height)
+    out.setdefault("name", grid.name or Path(path).stem)
+    if "start" not in out or "goal" not in out:
+        start, goal = maps.default_endpoints(grid.blocked)
+        out.setdefault("start", start)
+        out.setdefault("goal", goal)
+    return out
+
+
+def scenario_from_dict(data: dict[str, Any], base_dir: str | Path | None = None) -> Scenario:
+    """Build a scenario from plain values (a TOML table): optional ``preset`` plus field overrides.
+
+    ``map = "FILE"`` (a Moving AI ``.map`` or ROS ``.yaml``, relative to
+    ``base_dir``) sets the static map, the size and, unless given, start and goal.
+    """
     data = dict(data)
     base = data.pop("preset", "default")
     if not isinstance(base, str):
         raise ConfigError("preset", f"must be a string, got {base!r}")
     allowed = set(field_names())
+    map_file = data.pop("map", None)
     for key in data:
         if key not in allowed:
-            raise ConfigError(key, f"unknown field; allowed: preset, {', '.join(field_names())}")
-    if "static_map" in data:
+            raise ConfigError(key, f"unknown field; allowed: preset, map, {', '.join(field_names())}")
+    if map_file is not None:
+        if "static_map" in data:
+            raise ConfigError("map", "give either map (a file) or static_map (rows), not both")
+        if not isinstance(map_file, str):
+            raise ConfigError("map", f"must be a file name (.map, .yaml), got {map_file!r}")
+        path = Path(map_file)
+        if not path.is_absolute() and base_dir is not None:
+            path = Path(base_dir) / path
+        data = with_map(data, path)
+    if "static_map" in data and not isinstance(data["static_map"], np.ndarray):
         grid = parse_static_map(data["static_map"])
         data["static_map"] = grid
         data.setdefault("height", grid.shape[0])
@@ -281,4 +372,4 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError("scenario", f"{str(p)!r} is not UTF-8 text (TOML files must be)") from None
     if "scenario" in data and isinstance(data["scenario"], dict) and len(data) == 1:
         data = data["scenario"]
-    return scenario_from_dict(data)
+    return scenario_from_dict(data, base_dir=p.parent)

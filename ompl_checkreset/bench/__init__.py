@@ -89,12 +89,18 @@ def _names(field: str, values: str | Sequence[str], allowed: Iterable[str] | Non
 
 
 def resolve_scenario(spec: str) -> Scenario:
-    """A sweep's scenario: a preset name or a TOML scenario file."""
+    """A sweep's scenario: a preset name, a TOML scenario file, or a map file
+    (``.map``, ``.yaml``: the default preset on that map)."""
+    from ompl_checkreset.scenario import with_map
+
     if spec in PRESETS:
         return preset(spec)
     if spec.endswith(".toml"):
         return load_scenario(spec)
-    raise ConfigError("scenarios", f"must be presets ({', '.join(PRESETS)}) or .toml files, got {spec!r}")
+    if spec.endswith((".map", ".yaml", ".yml")):
+        return preset("default", **with_map({}, spec))
+    raise ConfigError("scenarios", f"must be presets ({', '.join(PRESETS)}), .toml or map files (.map, .yaml), "
+                      f"got {spec!r}")
 
 
 def _setup_text(sc: Scenario) -> str:

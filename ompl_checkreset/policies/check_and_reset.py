@@ -1,6 +1,6 @@
 """Check and reset: follow a plan until a footprint could reach it, then check, reset, replan.
 
-The invariant that makes it safe (docs/algorithm.md): the robot only ever
+The invariant that makes it safe (docs/concepts.md): the robot only ever
 executes a step whose straight segment ``[t, t + dt]`` no footprint, inflated
 to the robot's time along it, covers. Footprints contain the true obstacles
 while obstacles keep to their speed bound, so no executed step collides.
@@ -19,6 +19,7 @@ Per step at time ``t``:
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass
 
@@ -27,7 +28,7 @@ from numpy.typing import NDArray
 
 from ompl_checkreset.geometry import segments_hit_static, static_raster
 from ompl_checkreset.path import position_at, time_parameterize
-from ompl_checkreset.planning import PlannerConfig, PlanningProblem, solve
+from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
 from ompl_checkreset.sensor import Sensor
@@ -37,6 +38,8 @@ from validity.raster import footprint_raster
 log = logging.getLogger(__name__)
 
 _EPS = 1e-9
+
+PLANNING_MODES = ("xy", "space-time")
 
 
 @dataclass(frozen=True)
@@ -53,12 +56,24 @@ class CheckResetConfig:
         fallback_directions: headings tried by the fallback motion.
         max_retry_steps: after failed plans, replanning backs off 1, 2, 4 ...
             steps up to this many.
+        planning: ``"xy"`` (plan a path against the footprints as they are
+            at the replan) or ``"space-time"`` (plan in (x, y, t) around the
+            footprints as they will be when the robot gets there; a plan may
+            end short of the goal, where the robot checks again).
+        space_time_horizon: space-time plans end within this many time units.
+        variable_speed: follow the planner's own timing (slower than the
+            robot's maximum, or waiting) instead of the fastest timing of the
+            same path. With worst-case footprints waiting never helps
+            (docs/concepts.md); the option is there to measure that.
     """
 
     horizon: float = 0.0
     cells_per_unit: int = 2
     fallback_directions: int = 16
     max_retry_steps: int = 16
+    planning: str = "xy"
+    space_time_horizon: float = 100.0
+    variable_speed: bool = False
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -71,6 +86,10 @@ class CheckResetConfig:
             raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
         if self.max_retry_steps < 1:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
+        if self.planning not in PLANNING_MODES:
+            raise ConfigError("planning", f"must be one of {', '.join(PLANNING_MODES)}, got {self.planning!r}")
+        if not (0 < self.space_time_horizon < float("inf")):
+            raise ConfigError("space_time_horizon", f"must be a finite number > 0, got {self.space_time_horizon}")
 
 
 class CheckAndReset:
@@ -93,7 +112,7 @@ class CheckAndReset:
         k = config.cells_per_unit
         sc = scenario
         # Margin of half a motion-checking step: sampled motions cannot cut
-        # a corner of a blocked cell between samples (docs/algorithm.md).
+        # a corner of a blocked cell between samples (docs/concepts.md).
         self._static = static_raster(sc.blocked, sc.robot_radius, k, 0.5 * planner.resolution)
         r = sc.robot_radius
         self._lower = (r, r)
@@ -103,6 +122,7 @@ class CheckAndReset:
         self._knots: NDArray | None = None
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
+        self._partial = False
         self._last_unsafe = -np.inf
         self._observed_at = -np.inf
         self._failures = 0
@@ -149,9 +169,46 @@ class CheckAndReset:
             out=grid,
         )
 
+    def _adopt(self, t: float, knots: NDArray, times: NDArray, partial: bool) -> None:
+        self._knots, self._times = knots, times
+        self._partial = partial
+        self.stats.plans.append((t, knots, times))
+        self._update_conflict()
+        self._failures = 0
+        self._retry_at = -np.inf
+
+    def _replan_space_time(self, t: float, robot: NDArray) -> bool:
+        """A space-time plan that gets the robot closer to the goal; ``False`` if none does."""
+        from ompl_checkreset.planning_spacetime import SpaceTimeProblem, solve_space_time
+        from validity.spacetime import TimedValidity
+
+        sc = self.scenario
+        validity = TimedValidity(self._belief, self._static, self.config.cells_per_unit, sc.robot_speed,
+                                 self.planner.resolution)
+        problem = SpaceTimeProblem(validity, self._lower, self._upper, robot, t, self._goal, sc.goal_tolerance,
+                                   self.config.space_time_horizon)
+        result = solve_space_time(problem, self.planner, int(self._rng.integers(1, 2**31 - 1)))
+        self.stats.planning_times_s.append(result.planning_time_s)
+        self.stats.planning_steps.append(round(t / sc.dt))
+        if len(result.path) < 2:
+            return False
+        gain = np.hypot(*(robot - self._goal)) - np.hypot(*(result.path[-1] - self._goal))
+        if result.status is not PlanStatus.EXACT and gain < sc.robot_speed * sc.dt:
+            return False  # no progress worth a plan: let the (x, y) planner and the checks handle it
+        if self.config.variable_speed:
+            knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t,
+                                             min_durations=np.diff(result.times))
+        else:
+            # Fastest timing of the same path: with growing footprints, earlier is never worse.
+            knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
+        self._adopt(t, knots, times, partial=result.status is not PlanStatus.EXACT)
+        return True
+
     def _replan(self, t: float, robot: NDArray) -> None:
         self.stats.replans += 1
         sc = self.scenario
+        if self.config.planning == "space-time" and self._replan_space_time(t, robot):
+            return
         attempts = [True, False] if self.config.horizon > 0 else [False]
         for inflate in attempts:
             problem = PlanningProblem(
@@ -165,16 +222,15 @@ class CheckAndReset:
                 segment_ok=self._segment_ok,
             )
             seed = int(self._rng.integers(1, 2**31 - 1))
-            result = solve(problem, self.planner, seed)
+            # After failures, a bigger budget: mazes and narrow passages need
+            # many more samples than open space (x4 per failure, up to x64).
+            budget = self.planner.max_iterations * 4 ** min(self._failures, 3)
+            result = solve(problem, dataclasses.replace(self.planner, max_iterations=budget), seed)
             self.stats.planning_times_s.append(result.planning_time_s)
             self.stats.planning_steps.append(round(t / sc.dt))
             if result.ok:
                 knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
-                self._knots, self._times = knots, times
-                self.stats.plans.append((t, knots, times))
-                self._update_conflict()
-                self._failures = 0
-                self._retry_at = -np.inf
+                self._adopt(t, knots, times, partial=False)
                 return
             log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
         self.stats.failed_plans += 1
@@ -199,7 +255,11 @@ class CheckAndReset:
         self._conflict_time = np.inf if c is None else c.time
 
     def _safe_for_step(self, t: float) -> bool:
-        return self._knots is not None and self._conflict_time > t + self.scenario.dt + _EPS
+        if self._knots is None:
+            return False
+        if self._partial and t >= self._times[-1] - _EPS:
+            return False  # the end of a plan that stops short of the goal: check and plan on from here
+        return self._conflict_time > t + self.scenario.dt + _EPS
 
     # -- fallback -----------------------------------------------------------
 
@@ -243,6 +303,14 @@ class CheckAndReset:
         robot = np.asarray(robot_xy, dtype=float)
         if self._safe_for_step(t):
             return position_at(self._knots, self._times, t + self.scenario.dt)
+        if self._partial and self._observed_at != t:
+            # The end of a space-time plan short of the goal: the footprints
+            # may still leave room to go on. Planning on without a check
+            # costs only planning time; a check costs a stop and a sweep.
+            self.stats.replans += 1
+            if self._replan_space_time(t, robot) and self._safe_for_step(t):
+                self.stats.continued_plans += 1
+                return position_at(self._knots, self._times, t + self.scenario.dt)
         # A footprint could reach the next step of the plan (or there is no
         # plan): stop here, check, reset the footprints, replan from here.
         if self._observed_at != t:  # a check now would tell nothing new
