@@ -54,6 +54,12 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-steps", type=int, help="step limit")
     p.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
     p.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
+    p.add_argument("--planning", help="check-and-reset planning mode: xy (default) or space-time")
+    p.add_argument("--space-time-horizon", type=float, metavar="T", help="space-time plans end within T time units")
+    p.add_argument("--variable-speed", action="store_true",
+                   help="the robot may slow down or wait to avoid a check (and follows space-time timings)")
+    p.add_argument("--check-cost", type=float, metavar="C",
+                   help="cost of a check in time units, against the time an alternative loses (default 10)")
     p.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
 
 
@@ -173,6 +179,8 @@ def _print_human(summary: dict) -> None:
     print(f"  collisions     {s['collisions']}")
     print(f"  checks         {s['checks']}  (replans {s['replans']}, failed plans {s['failed_plans']}, "
           f"fallback steps {s['fallback_steps']}, cornered {s['unsafe_steps']})")
+    if s["detours"] or s["waits"] or s["slowdowns"]:
+        print(f"  avoided checks {s['detours']} detours, {s['waits']} waits, {s['slowdowns']} slowdowns")
     ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
     print(f"  path length    {s['path_length']:.1f} cells ({ratio:.3f} x straight line {s['straight_line']:.1f})")
     print(f"  planning time  {s['planning_time_s']:.3f} s   wall time {s['wall_time_s']:.3f} s")
@@ -199,7 +207,9 @@ def _policy_config(args: argparse.Namespace):
 
     if args.policy == "distance-propagation":
         return None
-    return CheckResetConfig() if args.horizon is None else CheckResetConfig(horizon=args.horizon)
+    knobs = {"horizon": args.horizon, "planning": args.planning, "space_time_horizon": args.space_time_horizon,
+             "check_cost": args.check_cost, "variable_speed": args.variable_speed or None}
+    return CheckResetConfig(**{k: v for k, v in knobs.items() if v is not None})
 
 
 def _cmd_run(args: argparse.Namespace) -> int:

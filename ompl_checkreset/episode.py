@@ -41,6 +41,8 @@ class EpisodeResult:
         replans: planner calls that could adopt a plan (after checks, or after a fallback).
         failed_plans: replans that found no plan.
         fallback_steps: steps taken by the fallback motion.
+        detours, waits, slowdowns: times a check was due and the loop took
+            that alternative instead (``CheckResetConfig.check_cost``).
         unsafe_steps: fallback steps on which no candidate step was provably
             safe (the robot was cornered; the guarantee lapsed for that step).
         steps, sim_time: steps run and simulated time.
@@ -57,6 +59,9 @@ class EpisodeResult:
     failed_plans: int
     fallback_steps: int
     unsafe_steps: int
+    detours: int
+    waits: int
+    slowdowns: int
     steps: int
     sim_time: float
     path_length: float
@@ -246,6 +251,9 @@ def run_episode(
         failed_plans=stats.failed_plans,
         fallback_steps=stats.fallback_steps,
         unsafe_steps=stats.unsafe_steps,
+        detours=stats.choices.get("detour", 0),
+        waits=stats.choices.get("wait", 0),
+        slowdowns=stats.choices.get("slow", 0),
         steps=steps,
         sim_time=steps * dt,
         path_length=polyline_length(robot_arr),

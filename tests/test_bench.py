@@ -243,3 +243,13 @@ def test_bench_bad_input_is_one_line(argv, field, tmp_path):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and field in lines[0] and "Traceback" not in res.stderr
+
+
+def test_sweep_takes_scenario_objects():
+    sc = ocr.preset("dense", name="tiny-dense", width=40, height=40, goal=(39.5, 39.5), obstacle_count=10)
+    rows = sweep("RRTConnect", scenarios=[sc], seeds="0:2")
+    assert [(r["scenario"], r["status"]) for r in rows] == [("tiny-dense", "ok")] * 2
+    direct = ocr.run_episode(sc.replace(seed=1)).summary()
+    assert rows[1]["checks"] == direct["checks"] and rows[1]["path_length"] == direct["path_length"]
+    with pytest.raises(ConfigError, match="two scenarios"):
+        sweep("RRTConnect", scenarios=[sc, sc], seeds="0:1")

@@ -194,7 +194,7 @@ def _run_dask(jobs: list[Job], address: str, timeout_s: float, emit: Callable[[R
 def sweep(
     planners: str | Sequence[str] = ("RRTConnect",),
     policies: str | Sequence[str] = ("check-and-reset",),
-    scenarios: str | Sequence[str] = ("paper",),
+    scenarios: str | Scenario | Sequence[str | Scenario] = ("paper",),
     seeds: str | Iterable[int] = range(20),
     *,
     out: str | Path | None = None,
@@ -209,7 +209,8 @@ def sweep(
         planners: names, comma-separated or a list; ``"all"`` for the whole registry.
         policies: policy names (a policy that plans without OMPL runs once per
             scenario and seed, with planner ``none``).
-        scenarios: preset names or ``.toml`` files (each row's ``scenario`` is the text given).
+        scenarios: preset names, ``.toml`` or map files (each row's ``scenario``
+            is the text given), or ``Scenario`` objects (keyed by their name).
         seeds: a list, or text such as ``"0:100"``.
         out: folder for ``results.csv`` (appended as rows finish; finished
             rows are skipped on a second call), ``results.parquet``,
@@ -229,8 +230,19 @@ def sweep(
     planner_names = parse_planners(planners)
     policy_names = _names("policies", policies, POLICIES)
     seed_list = parse_seeds(seeds) if isinstance(seeds, str) else parse_seeds(",".join(str(int(s)) for s in seeds))
-    specs = _names("scenarios", scenarios)
-    resolved = {spec: resolve_scenario(spec) for spec in specs}
+    if isinstance(scenarios, Scenario):
+        scenarios = [scenarios]
+    if not isinstance(scenarios, str) and any(isinstance(s, Scenario) for s in scenarios):
+        # Scenario objects built in Python are keyed by their name.
+        resolved = {}
+        for s in scenarios:
+            sc = s if isinstance(s, Scenario) else resolve_scenario(str(s))
+            key = sc.name if isinstance(s, Scenario) else str(s)
+            if key in resolved:
+                raise ConfigError("scenarios", f"two scenarios are called {key!r}; give them different names")
+            resolved[key] = sc
+    else:
+        resolved = {spec: resolve_scenario(spec) for spec in _names("scenarios", scenarios)}
     if not jobs >= 1:
         raise ConfigError("jobs", f"must be >= 1, got {jobs}")
     if not timeout_s > 0:

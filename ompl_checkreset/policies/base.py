@@ -21,8 +21,8 @@ class PolicyStats:
     fallback_steps: int = 0
     # Fallback steps on which no candidate was provably safe (the guarantee lapsed).
     unsafe_steps: int = 0
-    # Space-time plans that went on from the end of the last one without a check.
-    continued_plans: int = 0
+    # What the loop chose when a check was due: "check", "wait", "slow", "detour" -> count.
+    choices: dict[str, int] = field(default_factory=dict)
     planning_times_s: list[float] = field(default_factory=list)
     # Step index of each solve, parallel to planning_times_s.
     planning_steps: list[int] = field(default_factory=list)

@@ -63,8 +63,12 @@ class CheckResetConfig:
         space_time_horizon: space-time plans end within this many time units.
         variable_speed: follow the planner's own timing (slower than the
             robot's maximum, or waiting) instead of the fastest timing of the
-            same path. With worst-case footprints waiting never helps
+            same path, and before a check consider waiting or slowing down.
+            With worst-case footprints neither ever avoids a check
             (docs/concepts.md); the option is there to measure that.
+        check_cost: what a check costs, in time units: an alternative that
+            avoids the check (wait, slow down, detour) is taken when it loses
+            less time than this.
     """
 
     horizon: float = 0.0
@@ -74,6 +78,7 @@ class CheckResetConfig:
     planning: str = "xy"
     space_time_horizon: float = 100.0
     variable_speed: bool = False
+    check_cost: float = 10.0
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -88,6 +93,8 @@ class CheckResetConfig:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
         if self.planning not in PLANNING_MODES:
             raise ConfigError("planning", f"must be one of {', '.join(PLANNING_MODES)}, got {self.planning!r}")
+        if not (0 <= self.check_cost < float("inf")):
+            raise ConfigError("check_cost", f"must be a finite number >= 0 time units, got {self.check_cost}")
         if not (0 < self.space_time_horizon < float("inf")):
             raise ConfigError("space_time_horizon", f"must be a finite number > 0, got {self.space_time_horizon}")
 
@@ -177,8 +184,9 @@ class CheckAndReset:
         self._failures = 0
         self._retry_at = -np.inf
 
-    def _replan_space_time(self, t: float, robot: NDArray) -> bool:
-        """A space-time plan that gets the robot closer to the goal; ``False`` if none does."""
+    def _space_time_candidate(self, t: float, robot: NDArray) -> tuple[NDArray, NDArray, bool] | None:
+        """A space-time plan from the current belief that gets the robot closer to the goal, timed for
+        execution: ``(knots, times, partial)``; ``None`` if the planner finds none."""
         from ompl_checkreset.planning_spacetime import SpaceTimeProblem, solve_space_time
         from validity.spacetime import TimedValidity
 
@@ -191,18 +199,81 @@ class CheckAndReset:
         self.stats.planning_times_s.append(result.planning_time_s)
         self.stats.planning_steps.append(round(t / sc.dt))
         if len(result.path) < 2:
-            return False
+            return None
         gain = np.hypot(*(robot - self._goal)) - np.hypot(*(result.path[-1] - self._goal))
         if result.status is not PlanStatus.EXACT and gain < sc.robot_speed * sc.dt:
-            return False  # no progress worth a plan: let the (x, y) planner and the checks handle it
+            return None  # no progress worth a plan: the (x, y) planner and the checks handle it
         if self.config.variable_speed:
+            # The planner's own timing (it may dawdle or wait), rounded up to whole steps.
             knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t,
                                              min_durations=np.diff(result.times))
         else:
-            # Fastest timing of the same path: with growing footprints, earlier is never worse.
+            # The fastest timing of the same path: with growing footprints, earlier is never worse.
             knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
-        self._adopt(t, knots, times, partial=result.status is not PlanStatus.EXACT)
+        return knots, times, result.status is not PlanStatus.EXACT
+
+    def _replan_space_time(self, t: float, robot: NDArray) -> bool:
+        cand = self._space_time_candidate(t, robot)
+        if cand is None:
+            return False
+        self._adopt(t, *cand)
         return True
+
+    def _conflict_of(self, knots: NDArray, times: NDArray, partial: bool) -> float:
+        """First conflict time of a timed plan (with the open-ended hold at its end unless it is partial)."""
+        if not partial:
+            knots = np.vstack([knots, knots[-1:]])
+            times = np.append(times, np.inf)
+        c = first_conflict(knots, times, self._belief)
+        return np.inf if c is None else c.time
+
+    def _remaining(self, t: float, robot: NDArray) -> tuple[NDArray, NDArray]:
+        """The rest of the current plan from ``robot`` at ``t``."""
+        i = int(np.searchsorted(self._times, t, side="right"))
+        return np.vstack([robot, self._knots[i:]]), np.concatenate([[t], self._times[i:]])
+
+    def _avoid_check(self, t: float, robot: NDArray) -> bool:
+        """Before a check: take an alternative that needs none if it costs less than a check.
+
+        Options (``CheckResetConfig.check_cost`` against the time each loses):
+        *wait* a few steps then go on, *slow* the rest of the plan down (both
+        only with ``variable_speed``), *detour*: a space-time plan from the
+        current belief (``planning="space-time"``). An option is feasible when
+        no footprint reaches it before its end. The choice is counted in
+        ``stats.choices``.
+        """
+        sc = self.scenario
+        options: dict[str, tuple[float, NDArray, NDArray, bool]] = {}
+        if self.config.variable_speed and self._knots is not None:
+            knots, times = self._remaining(t, robot)
+            arrival = times[-1]
+            for w in (1, 2, 4, 8):
+                k2 = np.vstack([robot, knots])
+                t2 = np.concatenate([[t], times + w * sc.dt])
+                if self._conflict_of(k2, t2, self._partial) > t2[-1] + _EPS:
+                    options["wait"] = (w * sc.dt, k2, t2, self._partial)
+                    break
+            t3 = t + 2.0 * (times - t)  # half speed
+            if self._conflict_of(knots, t3, self._partial) > t3[-1] + _EPS:
+                options["slow"] = (t3[-1] - arrival, knots, t3, self._partial)
+        if self.config.planning == "space-time":
+            self.stats.replans += 1
+            cand = self._space_time_candidate(t, robot)
+            if cand is not None:
+                knots, times, partial = cand
+                if self._conflict_of(knots, times, partial) > (times[-1] if partial else np.inf) - _EPS:
+                    progress = np.hypot(*(robot - self._goal)) - np.hypot(*(knots[-1] - self._goal))
+                    lost = (times[-1] - t) - progress / sc.robot_speed
+                    options["detour"] = (max(0.0, lost), knots, times, partial)
+        if options:
+            name, (cost, knots, times, partial) = min(options.items(), key=lambda kv: kv[1][0])
+            if cost < self.config.check_cost:
+                self._adopt(t, knots, times, partial)
+                self.stats.choices[name] = self.stats.choices.get(name, 0) + 1
+                log.debug("t=%g: %s instead of a check (costs %.3g < %.3g)", t, name, cost, self.config.check_cost)
+                return True
+        self.stats.choices["check"] = self.stats.choices.get("check", 0) + 1
+        return False
 
     def _replan(self, t: float, robot: NDArray) -> None:
         self.stats.replans += 1
@@ -303,14 +374,9 @@ class CheckAndReset:
         robot = np.asarray(robot_xy, dtype=float)
         if self._safe_for_step(t):
             return position_at(self._knots, self._times, t + self.scenario.dt)
-        if self._partial and self._observed_at != t:
-            # The end of a space-time plan short of the goal: the footprints
-            # may still leave room to go on. Planning on without a check
-            # costs only planning time; a check costs a stop and a sweep.
-            self.stats.replans += 1
-            if self._replan_space_time(t, robot) and self._safe_for_step(t):
-                self.stats.continued_plans += 1
-                return position_at(self._knots, self._times, t + self.scenario.dt)
+        alternatives = self.config.variable_speed or self.config.planning == "space-time"
+        if alternatives and self._observed_at != t and self._avoid_check(t, robot) and self._safe_for_step(t):
+            return position_at(self._knots, self._times, t + self.scenario.dt)
         # A footprint could reach the next step of the plan (or there is no
         # plan): stop here, check, reset the footprints, replan from here.
         if self._observed_at != t:  # a check now would tell nothing new
