@@ -28,7 +28,7 @@ SUMMARY_METRICS = (
     ("wall_time_s", "episode time", "s"),
 )
 PLOT_METRICS = (("checks", "checks per run"), ("path_length", "path length, cells"),
-                ("planning_time_s", "planning time per episode, s"))
+                ("planning_time_s", "planning time per episode, s (log)"))
 
 
 def mean_ci(values: Sequence[float], level: float = 0.95) -> tuple[float, float]:
@@ -130,6 +130,8 @@ def write_plots(rows: Sequence[Row], folder: str | Path) -> list[Path]:
             ax.boxplot([d if d else [math.nan] for d in data], tick_labels=labels)
             ax.set_title(sc)
             ax.set_ylabel(label)
+            if metric == "planning_time_s" and any(d for d in data):
+                ax.set_yscale("log")  # planners differ by orders of magnitude
             ax.tick_params(axis="x", rotation=45, labelsize=8)
             ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
