@@ -107,7 +107,8 @@ def test_resume_after_a_torn_write_neither_duplicates_nor_loses(tmp_path):
 
 def test_ctrl_c_keeps_finished_rows_and_the_same_command_resumes(tmp_path):
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "ompl_checkreset.cli", "bench", "--scenarios", "dense", "--seeds", "0:12",
+    # paper episodes take ~0.25 s: 24 of them outlast the interrupt by seconds.
+    cmd = [sys.executable, "-m", "ompl_checkreset.cli", "bench", "--scenarios", "paper", "--seeds", "0:24",
            "--out", str(out), "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     csv_path = out / "results.csv"
@@ -115,17 +116,17 @@ def test_ctrl_c_keeps_finished_rows_and_the_same_command_resumes(tmp_path):
     while time.monotonic() < deadline:
         if csv_path.exists() and len(csv_path.read_text().splitlines()) >= 3:
             break
-        time.sleep(0.05)
+        time.sleep(0.01)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert "resume" in err and "Traceback" not in err
     kept = ResultsFile(csv_path).read()
-    assert 2 <= len(kept) < 12
+    assert 2 <= len(kept) < 24
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     rows = ResultsFile(csv_path).read()
-    assert sorted(r["seed"] for r in rows) == list(range(12))
+    assert sorted(r["seed"] for r in rows) == list(range(24))
     assert rows[: len(kept)] == kept
     assert all(r["status"] == "ok" for r in rows)
 
