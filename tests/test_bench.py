@@ -110,7 +110,10 @@ def test_ctrl_c_keeps_finished_rows_and_the_same_command_resumes(tmp_path):
     # paper episodes take ~0.25 s: 24 of them outlast the interrupt by seconds.
     cmd = [sys.executable, "-m", "ompl_checkreset.cli", "bench", "--scenarios", "paper", "--seeds", "0:24",
            "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # A shell running us in the background may ignore SIGINT, and children inherit that:
+    # restore the default so Python installs its KeyboardInterrupt handler, as in a terminal.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     csv_path = out / "results.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
