@@ -50,6 +50,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
     p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
     p.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
+    p.add_argument("--risk-eps", type=float, metavar="EPS",
+                   help="exceedance probability of --footprint risk, in (0, 1) (default 1e-3)")
     p.add_argument("--motion", help=f"obstacle motion: {', '.join(MOTIONS)}")
     p.add_argument("--max-steps", type=int, help="step limit")
     p.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
@@ -124,7 +126,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     mapping = {
         "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
         "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
-        "footprint": "footprint", "motion": "obstacle_motion", "max_steps": "max_steps",
+        "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
     }
     for arg, fieldname in mapping.items():
         v = getattr(args, arg)

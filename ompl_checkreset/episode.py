@@ -125,6 +125,7 @@ def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _L
         seed=scenario.seed,
         seen_step=seen,
         footprint=scenario.footprint,
+        risk_eps=scenario.risk_eps if scenario.footprint == "risk" else float("nan"),
     )
 
 

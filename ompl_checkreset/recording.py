@@ -79,7 +79,9 @@ def _footprints_at(trace: Trace, k: int) -> Footprints:
         seen_at=seen * trace.dt,
         speeds=trace.obstacle_speed,
         base_radius=trace.obstacle_radius + trace.robot_radius,
-        shape=trace.footprint,
+        shape="disc" if trace.footprint == "risk" else trace.footprint,
+        risk_eps=trace.risk_eps if trace.footprint == "risk" else None,
+        dt=trace.dt,
     )
 
 
@@ -136,7 +138,7 @@ def record_trace(
         elapsed = (seq[:, None] - trace.seen_step) * trace.dt
         radius = trace.obstacle_radius + trace.robot_radius + trace.obstacle_speed * np.maximum(0.0, elapsed)
         half = np.repeat(radius.reshape(-1, 1), 2, axis=1)
-        shape_cls = rr.Ellipses2D if trace.footprint == "disc" else rr.Boxes2D
+        shape_cls = rr.Ellipses2D if trace.footprint in ("disc", "risk") else rr.Boxes2D
         rec.send_columns(
             f"{root}world/footprints",
             indexes=[times, sim],

@@ -25,7 +25,9 @@ from validity.footprints import SHAPES
 
 MOTIONS = ("random-walk", "bounce")
 MAX_SIDE = 4096
-FOOTPRINTS = SHAPES
+# "risk": discs holding the obstacle with probability >= 1 - risk_eps under the
+# random-walk model (validity/risk.py), instead of surely.
+FOOTPRINTS = (*SHAPES, "risk")
 
 
 def _pair(name: str, value: Any) -> tuple[float, float]:
@@ -55,7 +57,10 @@ class Scenario:
         obstacle_radius: obstacle disc radius, cells (0.5: a "point" obstacle filling its cell).
         obstacle_speed: obstacles' speed bound (Euclidean), cells per time unit.
         obstacle_motion: ``"random-walk"`` (the paper's) or ``"bounce"``.
-        footprint: footprint model, ``"square"`` (the paper's ``grow_obst``) or ``"disc"``.
+        footprint: footprint model, ``"square"`` (the paper's ``grow_obst``), ``"disc"``,
+            or ``"risk"`` (discs that hold a random-walk obstacle with
+            probability at least ``1 - risk_eps``; docs/concepts.md).
+        risk_eps: exceedance probability of ``"risk"`` footprints, in (0, 1).
         sensor_range: a check observes obstacles within this distance, cells (``inf``: all).
         dt: length of one simulation step, time units.
         max_steps: step limit of an episode.
@@ -78,6 +83,7 @@ class Scenario:
     obstacle_speed: float = 0.5
     obstacle_motion: str = "random-walk"
     footprint: str = "disc"
+    risk_eps: float = 1e-3
     sensor_range: float = math.inf
     dt: float = 1.0
     max_steps: int = 5000
@@ -109,7 +115,7 @@ class Scenario:
         if self.seed >= 2**63:
             raise ConfigError("seed", f"must be below 2**63, got {self.seed}")
         floats = ("goal_tolerance", "robot_speed", "robot_radius", "obstacle_radius",
-                  "obstacle_speed", "sensor_range", "dt", "spawn_clearance")
+                  "obstacle_speed", "sensor_range", "dt", "spawn_clearance", "risk_eps")
         for name in floats:
             v = getattr(self, name)
             try:
@@ -129,6 +135,11 @@ class Scenario:
             raise ConfigError("obstacle_motion", f"must be one of {', '.join(MOTIONS)}, got {self.obstacle_motion!r}")
         if self.footprint not in FOOTPRINTS:
             raise ConfigError("footprint", f"must be one of {', '.join(FOOTPRINTS)}, got {self.footprint!r}")
+        if not (0 < self.risk_eps < 1):
+            raise ConfigError("risk_eps", f"must be in (0, 1), got {self.risk_eps!r}")
+        if self.footprint == "risk" and self.obstacle_motion != "random-walk":
+            raise ConfigError("footprint", "risk footprints are derived for obstacle_motion random-walk; "
+                              f"use disc or square with {self.obstacle_motion!r}")
         if self.static_map is not None:
             m = np.asarray(self.static_map)
             if m.shape != (self.height, self.width):
@@ -166,6 +177,11 @@ class Scenario:
         free = np.zeros((self.height, self.width), dtype=bool)
         free.setflags(write=False)
         return free
+
+    @property
+    def footprint_shape(self) -> str:
+        """The geometric shape of the footprints (``"risk"`` footprints are discs)."""
+        return "disc" if self.footprint == "risk" else self.footprint
 
     @property
     def straight_line(self) -> float:

@@ -33,7 +33,9 @@ class Trace:
         seen_step: (T+1, N) step index of the last sighting of each obstacle
             known when step k was decided (row T repeats row T-1); footprint k
             of obstacle i is centred at ``obstacles[seen_step[k, i], i]``.
-        footprint: footprint shape, ``"disc"`` or ``"square"``.
+        footprint: footprint model, ``"disc"``, ``"square"`` or ``"risk"``.
+        risk_eps: the risk model's exceedance probability (``nan`` unless
+            ``footprint == "risk"``; traces written before it existed load as ``nan``).
     """
 
     time: NDArray[np.float64]
@@ -56,6 +58,7 @@ class Trace:
     seed: int
     seen_step: NDArray[np.int64]
     footprint: str
+    risk_eps: float = float("nan")
 
     @property
     def steps(self) -> int:
@@ -88,17 +91,23 @@ class Trace:
                 data = {k: z[k] for k in z.files}
         except Exception as e:
             raise ConfigError("trace", f"{str(path)!r} is a damaged .npz file: {type(e).__name__}") from None
-        missing = [f.name for f in fields(cls) if f.name not in data]
+        missing = [f.name for f in fields(cls) if f.name not in data and f.name != "risk_eps"]
         if missing:
             raise ConfigError("trace", f"{str(path)!r} lacks fields: {', '.join(missing)}")
-        kw = {f.name: data[f.name] for f in fields(cls)}
+        kw = {f.name: data[f.name] for f in fields(cls) if f.name in data}
         for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
             kw[name] = float(kw[name])
         kw["seed"] = int(kw["seed"])
         kw["footprint"] = str(kw["footprint"])
+        if "risk_eps" in kw:
+            kw["risk_eps"] = float(kw["risk_eps"])
         return cls(**kw)
 
     def equals(self, other: Trace) -> bool:
         """Field-by-field exact equality."""
-        return all(np.array_equal(np.asarray(getattr(self, f.name)), np.asarray(getattr(other, f.name)))
-                   for f in fields(self))
+        def same(a, b) -> bool:
+            a, b = np.asarray(a), np.asarray(b)
+            nan_ok = a.dtype.kind == "f" and b.dtype.kind == "f"  # risk_eps is nan for worst-case traces
+            return bool(np.array_equal(a, b, equal_nan=nan_ok))
+
+        return all(same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))

@@ -319,5 +319,5 @@ def test_trace_written_by_cli_has_documented_fields(tmp_path, run_cli):
     assert names == {
         "time", "robot", "obstacles", "robot_radius", "obstacle_radius", "robot_speed", "obstacle_speed",
         "dt", "start", "goal", "goal_tolerance", "checks", "static_map", "plan_steps", "plan_offsets",
-        "plan_points", "plan_times", "seed", "seen_step", "footprint",
+        "plan_points", "plan_times", "seed", "seen_step", "footprint", "risk_eps",
     }

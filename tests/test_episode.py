@@ -322,7 +322,8 @@ def _assert_traces_identical(a: Trace, b: Trace) -> None:
     for name in TRACE_FIELDS:
         x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
         assert x.shape == y.shape, name
-        assert np.array_equal(x, y), name
+        # risk_eps is NaN in worst-case traces: NaN equals NaN here.
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
 
 
 @pytest.mark.parametrize("make", [lambda: preset("dense", seed=11), lambda: walls_scenario("bounce", 3)],
@@ -368,7 +369,7 @@ def test_same_seed_same_trace_across_processes(tmp_path, kind, seed):
         for name in TRACE_FIELDS:
             x, y = loaded[0][name], loaded[1][name]
             assert x.dtype == y.dtype and x.shape == y.shape, name
-            assert np.array_equal(x, y), name
+            assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), name
     finally:
         for z in loaded:
             z.close()

@@ -5,6 +5,7 @@ The pure-numpy core (:mod:`validity.footprints`, :mod:`validity.raster`) answers
 robot at point ``p`` at time ``t``?" and finds the first such point on a timed
 path. :mod:`validity.ompl_adapter` wraps a raster as an OMPL validity checker;
 it is the only module here that imports OMPL, and it is imported lazily.
+:mod:`validity.risk` bounds the random walk's displacement for risk footprints.
 """
 
 from validity.footprints import (
@@ -15,5 +16,16 @@ from validity.footprints import (
     segment_hit_times,
 )
 from validity.raster import footprint_raster
+from validity.risk import random_walk_radius, unit_radii, unit_radius_table
 
-__all__ = ["SHAPES", "Conflict", "Footprints", "first_conflict", "footprint_raster", "segment_hit_times"]
+__all__ = [
+    "SHAPES",
+    "Conflict",
+    "Footprints",
+    "first_conflict",
+    "footprint_raster",
+    "random_walk_radius",
+    "segment_hit_times",
+    "unit_radii",
+    "unit_radius_table",
+]

@@ -144,7 +144,9 @@ class CheckAndReset:
             seen_at=np.zeros(len(sensor)),
             speeds=sensor.speeds,
             base_radius=sensor.radii + self.scenario.robot_radius,
-            shape=self.scenario.footprint,
+            shape=self.scenario.footprint_shape,
+            risk_eps=self.scenario.risk_eps if self.scenario.footprint == "risk" else None,
+            dt=self.scenario.dt,
         )
         self._belief = empty.reset(obs.ids, obs.positions, obs.time)
         self._observed_at = obs.time
