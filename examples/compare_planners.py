@@ -9,7 +9,7 @@ time to a PNG.
 Run it::
 
     python examples/compare_planners.py                       # RRTConnect, RRT, BITstar on `dense`, seeds 0-2
-    python examples/compare_planners.py --preset paper --seeds 5 --planners RRTConnect,RRTstar
+    python examples/compare_planners.py --preset paper --count 5 --planners RRTConnect,RRTstar
 
 For full sweeps (CSV, Parquet, summary, Planner Arena logs) use ``ompl-checkreset bench``.
 """
@@ -71,15 +71,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--planners", default="RRTConnect,RRT,BITstar", help="comma-separated OMPL planners")
     parser.add_argument("--preset", default="dense", help="scenario preset (default dense: 100 x 100, quick)")
-    parser.add_argument("--seeds", type=int, default=3, help="how many seeds (default 3)")
+    parser.add_argument("--count", type=int, default=3, help="how many seeds, from --seed on (default 3)")
     parser.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes in parallel (default 1)")
     parser.add_argument("--out", default="compare_planners.png", help="PNG to write (default compare_planners.png)")
     args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be at least 1")
+    if args.count < 1:
+        parser.error("--count must be at least 1")
 
-    seeds = range(args.seed, args.seed + args.seeds)
+    seeds = range(args.seed, args.seed + args.count)
     rows = sweep(args.planners, scenarios=[args.preset], seeds=seeds, jobs=args.jobs, progress=True)
 
     print(f"preset {args.preset}, seeds {seeds.start}-{seeds.stop - 1}, policy check-and-reset")

@@ -58,7 +58,7 @@ def test_quickstart_prints_the_episode_and_records_it(tmp_path, capsys):
 
 def test_compare_planners_table_matches_direct_runs_and_writes_a_png(tmp_path, capsys):
     out = tmp_path / "c.png"
-    argv = ["--planners", "RRTConnect,RRT", "--seeds", "2", "--seed", "0", "--jobs", "2", "--out", str(out)]
+    argv = ["--planners", "RRTConnect,RRT", "--count", "2", "--seed", "0", "--jobs", "2", "--out", str(out)]
     assert load("compare_planners").main(argv) == 0
     text = capsys.readouterr().out
     assert out.read_bytes()[:8] == PNG_SIGNATURE
