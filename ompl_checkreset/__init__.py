@@ -8,6 +8,8 @@ The Python API mirrors the CLI::
     result.trace.save("run.npz")
 """
 
+import logging
+
 from ompl_checkreset import scenario as presets
 from ompl_checkreset.episode import EpisodeResult, Outcome, run_episode
 from ompl_checkreset.errors import ConfigError
@@ -15,6 +17,17 @@ from ompl_checkreset.planning import PLANNERS, PlannerConfig
 from ompl_checkreset.policies import POLICIES, CheckResetConfig
 from ompl_checkreset.scenario import PRESETS, Scenario, load_scenario, preset
 from ompl_checkreset.trace import Trace
+
+# A library does not print: warnings reach the application's logging setup (the CLI sets one up).
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+
+def write_rrd(result_or_trace, path):
+    """Write an episode (``EpisodeResult`` or ``Trace``) as a Rerun recording (imports rerun only here)."""
+    from ompl_checkreset.recording import write_rrd as _write
+
+    return _write(result_or_trace, path)
+
 
 __all__ = [
     "PLANNERS",
@@ -31,4 +44,5 @@ __all__ = [
     "preset",
     "presets",
     "run_episode",
+    "write_rrd",
 ]

@@ -37,6 +37,17 @@ def open_recording(path: str | Path, recording_id: str, blueprint: rrb.Blueprint
     return rec
 
 
+def write_rrd(result_or_trace, path: str | Path) -> Path:
+    """Write one episode (an ``EpisodeResult`` or a ``Trace``) to a ``.rrd`` file, complete on return."""
+    trace = getattr(result_or_trace, "trace", result_or_trace)
+    if not isinstance(trace, Trace):
+        raise TypeError(f"write_rrd takes an EpisodeResult or a Trace, got {type(result_or_trace).__name__}")
+    # (Planning times per solve are recorded when run_episode(recording=...) does the recording.)
+    with open_recording(path, f"episode-{trace.seed}", episode_blueprint()) as rec:
+        record_trace(trace, rec, label=f"seed {trace.seed}")
+    return Path(path)
+
+
 def episode_blueprint(prefixes: Sequence[str] = ("",)) -> rrb.Blueprint:
     """The world view beside the metrics and the event log, one world view per prefix."""
     history = rrb.VisibleTimeRanges(

@@ -150,3 +150,15 @@ def test_rrd_to_an_unwritable_folder_is_a_one_line_error(tmp_path):
     assert done.returncode == 2
     assert done.stderr.strip().count("\n") == 0 and "rrd" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_write_rrd_one_call(tmp_path):
+    import ompl_checkreset as ocr
+
+    result = ocr.run_episode(ocr.preset("dense", seed=4, max_steps=30))
+    path = ocr.write_rrd(result, tmp_path / "one.rrd")
+    assert path.stat().st_size > 1000
+    again = ocr.write_rrd(result.trace, tmp_path / "two.rrd")
+    assert again.stat().st_size > 1000
+    with pytest.raises(TypeError, match="EpisodeResult or a Trace"):
+        ocr.write_rrd(42, tmp_path / "bad.rrd")
