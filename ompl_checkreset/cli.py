@@ -48,6 +48,10 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--obstacles", type=int, help="number of moving obstacles")
     p.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
     p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
+    p.add_argument("--obstacle-radius-range", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="each obstacle's radius drawn uniformly from [LO, HI], cells")
+    p.add_argument("--obstacle-speed-range", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="each obstacle's speed bound drawn uniformly from [LO, HI]")
     p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
     p.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
     p.add_argument("--risk-eps", type=float, metavar="EPS",
@@ -132,6 +136,10 @@ def _scenario(args: argparse.Namespace) -> Scenario:
         v = getattr(args, arg)
         if v is not None:
             changes[fieldname] = v
+    for arg, fieldname in (("obstacle_radius_range", "obstacle_radius_range"),
+                           ("obstacle_speed_range", "obstacle_speed_range")):
+        if getattr(args, arg) is not None:
+            changes[fieldname] = tuple(getattr(args, arg))
     if args.start is not None:
         changes["start"] = tuple(args.start)
     if args.goal is not None:

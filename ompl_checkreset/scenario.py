@@ -67,6 +67,11 @@ class Scenario:
         seed: the episode's seed (non-negative integer).
         spawn_clearance: obstacles start at least this far (cells, beyond the
             radii) from the start and the goal.
+        obstacle_radius_range, obstacle_speed_range: optional ``(low, high)``:
+            each obstacle's radius / speed bound drawn uniformly from it (from
+            the world's stream) instead of ``obstacle_radius`` / ``obstacle_speed``.
+        obstacle_radii, obstacle_speeds: optional lists, one value per
+            obstacle (take precedence over the ranges).
     """
 
     name: str = "custom"
@@ -89,6 +94,10 @@ class Scenario:
     max_steps: int = 5000
     seed: int = 0
     spawn_clearance: float = 5.0
+    obstacle_radius_range: tuple[float, float] | None = None
+    obstacle_speed_range: tuple[float, float] | None = None
+    obstacle_radii: tuple[float, ...] | None = None
+    obstacle_speeds: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
@@ -163,6 +172,26 @@ class Scenario:
                 )
             if discs_hit_static([p], r, self.blocked)[0]:
                 raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+        for name in ("obstacle_radius_range", "obstacle_speed_range"):
+            v = getattr(self, name)
+            if v is not None:
+                lo, hi = _pair(name, v)
+                if not 0 <= lo <= hi:
+                    raise ConfigError(name, f"must be (low, high) with 0 <= low <= high, got {v!r}")
+                fix(name, (lo, hi))
+        for name in ("obstacle_radii", "obstacle_speeds"):
+            v = getattr(self, name)
+            if v is not None:
+                try:
+                    vals = tuple(float(x) for x in v)
+                except (TypeError, ValueError):
+                    raise ConfigError(name, f"must be a list of numbers, one per obstacle, got {v!r}") from None
+                if len(vals) != self.obstacle_count:
+                    raise ConfigError(name, f"must have obstacle_count = {self.obstacle_count} values, "
+                                      f"got {len(vals)}")
+                if not all(math.isfinite(x) and x >= 0 for x in vals):
+                    raise ConfigError(name, f"values must be finite and >= 0, got {v!r}")
+                fix(name, vals)
         if self.obstacle_count > self.width * self.height:
             raise ConfigError(
                 "obstacle_count",
@@ -177,6 +206,42 @@ class Scenario:
         free = np.zeros((self.height, self.width), dtype=bool)
         free.setflags(write=False)
         return free
+
+    @property
+    def max_obstacle_radius(self) -> float:
+        """The largest radius any obstacle can have."""
+        if self.obstacle_radii is not None:
+            return max(self.obstacle_radii, default=0.0)
+        if self.obstacle_radius_range is not None:
+            return self.obstacle_radius_range[1]
+        return self.obstacle_radius
+
+    @property
+    def max_obstacle_speed(self) -> float:
+        """The largest speed bound any obstacle can have."""
+        if self.obstacle_speeds is not None:
+            return max(self.obstacle_speeds, default=0.0)
+        if self.obstacle_speed_range is not None:
+            return self.obstacle_speed_range[1]
+        return self.obstacle_speed
+
+    def obstacle_parameters(self, rng: np.random.Generator) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per-obstacle (radii, speed bounds): the lists, else draws from the ranges, else the scalars.
+
+        Draws from ``rng`` only for a range that is set, so scenarios without
+        ranges keep their random streams.
+        """
+        n = self.obstacle_count
+        out = []
+        for values, span, scalar in ((self.obstacle_radii, self.obstacle_radius_range, self.obstacle_radius),
+                                     (self.obstacle_speeds, self.obstacle_speed_range, self.obstacle_speed)):
+            if values is not None:
+                out.append(np.asarray(values, dtype=float))
+            elif span is not None:
+                out.append(rng.uniform(span[0], span[1], n))
+            else:
+                out.append(np.full(n, scalar))
+        return out[0], out[1]
 
     @property
     def footprint_shape(self) -> str:
@@ -198,9 +263,11 @@ class Scenario:
     def warnings(self) -> list[str]:
         """Advisories that are not errors (the run is allowed, the guarantee weakened)."""
         out = []
-        if self.obstacle_speed >= self.robot_speed:
+        if self.max_obstacle_speed >= self.robot_speed:
+            which = ("obstacle_speeds" if self.obstacle_speeds is not None else
+                     "obstacle_speed_range" if self.obstacle_speed_range is not None else "obstacle_speed")
             out.append(
-                f"obstacle_speed ({self.obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
+                f"{which} ({self.max_obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
                 "the robot cannot always escape, so zero collisions is not guaranteed"
             )
         return out
@@ -209,6 +276,9 @@ class Scenario:
         """Plain values (the static map as a list of row strings, '#' blocked)."""
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         d["start"], d["goal"] = list(self.start), list(self.goal)
+        for name in ("obstacle_radius_range", "obstacle_speed_range", "obstacle_radii", "obstacle_speeds"):
+            if d[name] is not None:
+                d[name] = list(d[name])
         if self.static_map is not None:
             d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
         return d

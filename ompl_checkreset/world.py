@@ -20,14 +20,15 @@ _DIRECTIONS = np.array(
 _DIRECTIONS[5:] /= np.sqrt(2.0)
 
 
-def spawn_obstacles(scenario: Scenario, rng: np.random.Generator) -> NDArray[np.float64]:
+def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float | None = None) -> NDArray[np.float64]:
     """(N, 2) initial obstacle centres: uniform over free space, clear of start and goal.
 
     Raises :class:`ConfigError` (field ``obstacle_count``) if the free space
     cannot hold them after many tries.
     """
     n = scenario.obstacle_count
-    r = scenario.obstacle_radius
+    # With radii that differ, every obstacle is placed as if it had the largest (conservative).
+    r = scenario.obstacle_radius if radius is None else radius
     keep_out = scenario.robot_radius + r + scenario.spawn_clearance
     out = np.empty((0, 2))
     for _ in range(200):
@@ -61,16 +62,18 @@ class World:
         self.scenario = scenario
         self._rng = rng
         self.steps = 0
-        self.positions = spawn_obstacles(scenario, rng)
+        # Radii and speed bounds first (drawn only for ranges), then positions.
+        self.radii, self.speeds = scenario.obstacle_parameters(rng)
+        # Against the static map every obstacle moves as a disc of the largest radius.
+        self._wall_radius = float(self.radii.max()) if len(self.radii) else scenario.obstacle_radius
+        self.positions = spawn_obstacles(scenario, rng, self._wall_radius)
         n = len(self.positions)
-        self.speeds = np.full(n, scenario.obstacle_speed)
-        self.radii = np.full(n, scenario.obstacle_radius)
         angle = rng.uniform(0.0, 2.0 * np.pi, n)
         # Bounce: constant velocity at the speed bound, random heading.
         self.velocities = np.column_stack([np.cos(angle), np.sin(angle)]) * self.speeds[:, None]
 
     def _valid(self, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
-        return ~segments_hit_static(p0, p1, self.scenario.obstacle_radius, self.scenario.blocked)
+        return ~segments_hit_static(p0, p1, self._wall_radius, self.scenario.blocked)
 
     def step(self) -> NDArray[np.float64]:
         """Advance by ``dt``; returns the new (N, 2) positions (also in ``self.positions``)."""
@@ -105,7 +108,7 @@ class World:
                 else:
                     self.velocities[i] = -self.velocities[i]
                     new[i] = p[i]
-        assert not discs_hit_static(new, self.scenario.obstacle_radius, self.scenario.blocked).any()
+        assert not discs_hit_static(new, self._wall_radius, self.scenario.blocked).any()
         self.positions = new
         self.steps += 1
         return new

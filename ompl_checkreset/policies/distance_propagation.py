@@ -79,7 +79,7 @@ class DistancePropagation:
         """Free cells given the obstacles' true positions (centre discs touching none)."""
         sc = self.scenario
         free = self._static_free.copy()
-        reach = sc.obstacle_radius + sc.robot_radius
+        reach = sc.max_obstacle_radius + sc.robot_radius
         for x, y in positions:
             c0, c1 = max(0, int(x - reach - 1)), min(sc.width, int(x + reach + 1) + 1)
             r0, r1 = max(0, int(y - reach - 1)), min(sc.height, int(y + reach + 1) + 1)
@@ -130,7 +130,7 @@ class DistancePropagation:
         self.stats.planning_steps.append(round(t / sc.dt))
         reach = sc.robot_speed * sc.dt
         d = np.hypot(*(obs.positions - robot).T) if len(obs.positions) else np.empty(0)
-        if np.any(d < sc.obstacle_radius + sc.robot_radius):
+        if np.any(d < sc.max_obstacle_radius + sc.robot_radius):
             # In contact: back up toward the previous collision-free point.
             self.stats.fallback_steps += 1
             return _toward(robot, self._last_free, reach)
