@@ -64,6 +64,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--space-time-horizon", type=float, metavar="T", help="space-time plans end within T time units")
     p.add_argument("--variable-speed", action="store_true",
                    help="the robot may slow down or wait to avoid a check (and follows space-time timings)")
+    p.add_argument("--kalman", action="store_true",
+                   help="early warning: check sooner when a Kalman-predicted obstacle course nears the plan")
     p.add_argument("--check-cost", type=float, metavar="C",
                    help="cost of a check in time units, against the time an alternative loses (default 10)")
     p.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
@@ -189,6 +191,8 @@ def _print_human(summary: dict) -> None:
     print(f"  collisions     {s['collisions']}")
     print(f"  checks         {s['checks']}  (replans {s['replans']}, failed plans {s['failed_plans']}, "
           f"fallback steps {s['fallback_steps']}, cornered {s['unsafe_steps']})")
+    if s["early_checks"]:
+        print(f"  early warning  {s['early_checks']} of the checks came from the Kalman prediction")
     if s["detours"] or s["waits"] or s["slowdowns"]:
         print(f"  avoided checks {s['detours']} detours, {s['waits']} waits, {s['slowdowns']} slowdowns")
     ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
@@ -218,7 +222,8 @@ def _policy_config(args: argparse.Namespace):
     if args.policy == "distance-propagation":
         return None
     knobs = {"horizon": args.horizon, "planning": args.planning, "space_time_horizon": args.space_time_horizon,
-             "check_cost": args.check_cost, "variable_speed": args.variable_speed or None}
+             "check_cost": args.check_cost, "variable_speed": args.variable_speed or None,
+             "kalman": args.kalman or None}
     return CheckResetConfig(**{k: v for k, v in knobs.items() if v is not None})
 
 

@@ -41,6 +41,7 @@ class EpisodeResult:
         replans: planner calls that could adopt a plan (after checks, or after a fallback).
         failed_plans: replans that found no plan.
         fallback_steps: steps taken by the fallback motion.
+        early_checks: checks the Kalman early warning added (counted in ``checks`` too).
         detours, waits, slowdowns: times a check was due and the loop took
             that alternative instead (``CheckResetConfig.check_cost``).
         unsafe_steps: fallback steps on which no candidate step was provably
@@ -59,6 +60,7 @@ class EpisodeResult:
     failed_plans: int
     fallback_steps: int
     unsafe_steps: int
+    early_checks: int
     detours: int
     waits: int
     slowdowns: int
@@ -252,6 +254,7 @@ def run_episode(
         failed_plans=stats.failed_plans,
         fallback_steps=stats.fallback_steps,
         unsafe_steps=stats.unsafe_steps,
+        early_checks=stats.early_checks,
         detours=stats.choices.get("detour", 0),
         waits=stats.choices.get("wait", 0),
         slowdowns=stats.choices.get("slow", 0),

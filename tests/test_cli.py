@@ -20,8 +20,8 @@ REQUIRED_KEYS = {
     "planning_time_s", "wall_time_s", "planner", "policy", "seed",
 }
 # docs/cli.md: the exact key set of `run --json`.
-ALL_KEYS = REQUIRED_KEYS | {"outcome", "failed_plans", "fallback_steps", "unsafe_steps", "scenario", "detours", "waits",
-                            "slowdowns"}
+ALL_KEYS = REQUIRED_KEYS | {"outcome", "failed_plans", "fallback_steps", "unsafe_steps", "scenario", "early_checks",
+                            "detours", "waits", "slowdowns"}
 TIMING_KEYS = {"planning_time_s", "wall_time_s"}
 
 SMALL = ["--preset", "dense", "--width", "30", "--height", "30", "--obstacles", "5"]

@@ -32,6 +32,7 @@ METRICS: dict[str, type] = {
     "failed_plans": int,
     "fallback_steps": int,
     "unsafe_steps": int,
+    "early_checks": int,
     "detours": int,
     "waits": int,
     "slowdowns": int,

@@ -23,6 +23,8 @@ class PolicyStats:
     unsafe_steps: int = 0
     # What the loop chose when a check was due: "check", "wait", "slow", "detour" -> count.
     choices: dict[str, int] = field(default_factory=dict)
+    # Checks the Kalman early warning added (included in `checks`).
+    early_checks: int = 0
     planning_times_s: list[float] = field(default_factory=list)
     # Step index of each solve, parallel to planning_times_s.
     planning_steps: list[int] = field(default_factory=list)

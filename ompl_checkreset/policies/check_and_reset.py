@@ -69,6 +69,13 @@ class CheckResetConfig:
         check_cost: what a check costs, in time units: an alternative that
             avoids the check (wait, slow down, detour) is taken when it loses
             less time than this.
+        kalman: the early warning: a constant-velocity Kalman filter per
+            obstacle (``ompl_checkreset.kalman``), fed by the checks, predicts
+            each obstacle's course; when a predicted course comes within
+            ``warning_distance`` cells (beyond the radii) of the plan in the
+            next ``warning_horizon`` time units, the robot checks now, at
+            most once per ``min_check_interval`` time units. It only adds
+            checks: the footprint rule is applied unchanged.
     """
 
     horizon: float = 0.0
@@ -79,6 +86,10 @@ class CheckResetConfig:
     space_time_horizon: float = 100.0
     variable_speed: bool = False
     check_cost: float = 10.0
+    kalman: bool = False
+    warning_horizon: float = 20.0
+    warning_distance: float = 2.0
+    min_check_interval: float = 5.0
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -95,6 +106,9 @@ class CheckResetConfig:
             raise ConfigError("planning", f"must be one of {', '.join(PLANNING_MODES)}, got {self.planning!r}")
         if not (0 <= self.check_cost < float("inf")):
             raise ConfigError("check_cost", f"must be a finite number >= 0 time units, got {self.check_cost}")
+        for name in ("warning_horizon", "warning_distance", "min_check_interval"):
+            if not (0 <= getattr(self, name) < float("inf")):
+                raise ConfigError(name, f"must be a finite number >= 0, got {getattr(self, name)}")
         if not (0 < self.space_time_horizon < float("inf")):
             raise ConfigError("space_time_horizon", f"must be a finite number > 0, got {self.space_time_horizon}")
 
@@ -130,6 +144,8 @@ class CheckAndReset:
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
         self._partial = False
+        self._kf = None
+        self._radii = None
         self._last_unsafe = -np.inf
         self._observed_at = -np.inf
         self._failures = 0
@@ -150,6 +166,12 @@ class CheckAndReset:
         )
         self._belief = empty.reset(obs.ids, obs.positions, obs.time)
         self._observed_at = obs.time
+        if self.config.kalman:
+            from ompl_checkreset.kalman import ConstantVelocityKF
+
+            self._kf = ConstantVelocityKF(len(sensor))
+            self._kf.update(obs.ids, obs.positions, obs.time)
+            self._radii = sensor.radii
 
     def _check(self, robot: NDArray, sensor: Sensor) -> None:
         obs = sensor.check(robot)
@@ -157,6 +179,8 @@ class CheckAndReset:
         # Reset: the footprints of the obstacles seen shrink to their true size.
         self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
         self._observed_at = obs.time
+        if self._kf is not None:
+            self._kf.update(obs.ids, obs.positions, obs.time)
 
     # -- planning -----------------------------------------------------------
 
@@ -372,8 +396,28 @@ class CheckAndReset:
         self._survey(sensor)
         self._replan(t, np.asarray(robot_xy, dtype=float))
 
+    def _warning(self, t: float) -> bool:
+        """Whether a predicted obstacle course comes close to the plan soon (the Kalman early warning)."""
+        if self._kf is None or self._knots is None or t - self._observed_at < self.config.min_check_interval - _EPS:
+            return False
+        sc = self.scenario
+        times = t + sc.dt * np.arange(1, int(self.config.warning_horizon / sc.dt) + 1)
+        times = times[times <= self._times[-1] + _EPS]
+        if times.size == 0:
+            return False
+        plan = np.array([position_at(self._knots, self._times, tt) for tt in times])  # (T, 2)
+        pred = self._kf.predict(times)  # (T, N, 2)
+        d = np.hypot(*(pred - plan[:, None, :]).transpose(2, 0, 1))
+        near = d < self._radii[None, :] + sc.robot_radius + self.config.warning_distance
+        return bool(near.any())
+
     def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
         robot = np.asarray(robot_xy, dtype=float)
+        if self._safe_for_step(t) and self._warning(t):
+            # Early warning: check now (an extra check, never one the footprint rule skipped) and replan.
+            self._check(robot, sensor)
+            self.stats.early_checks += 1
+            self._replan(t, robot)
         if self._safe_for_step(t):
             return position_at(self._knots, self._times, t + self.scenario.dt)
         alternatives = self.config.variable_speed or self.config.planning == "space-time"
