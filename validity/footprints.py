@@ -223,7 +223,7 @@ def _earliest_disc(d, u, r0, v, dur):
     out = np.full(np.broadcast(a, b, c, dur).shape, np.inf)
     inside = c <= 0.0
     out[inside] = 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # inf results are filtered below
         disc = b * b - 4.0 * a * c
         # Numerically stable roots q/a and c/q (no cancellation when |a| is
         # tiny, i.e. robot and obstacle speeds nearly equal). For a > 0 the
