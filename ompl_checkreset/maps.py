@@ -23,7 +23,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import depth_first_order
 
-from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.errors import ConfigError, as_point
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static, static_raster
 
 MOVINGAI_PASSABLE = ".GS"
@@ -588,14 +588,7 @@ def default_endpoints(
     return (float(px[s]), float(py[s])), (float(px[g]), float(py[g]))
 
 
-def _point(name: str, value: Any) -> Point:
-    try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be two numbers (x, y) in cells, got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ConfigError(name, f"must be finite, got {value!r}")
-    return x, y
+_point = as_point
 
 
 def _components_at(

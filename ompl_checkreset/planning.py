@@ -186,6 +186,27 @@ class PlanningProblem:
     segment_ok: Callable[[NDArray, NDArray], bool]
 
 
+class Budget:
+    """OMPL's stop condition for one solve: an iteration count (reproducible), with the
+    wall-clock budget as a safety net; threaded planners get the wall clock only (a
+    Python condition deadlocks them). ``count[0]`` is the number of evaluations so far."""
+
+    def __init__(self, spec: PlannerSpec, config: PlannerConfig):
+        count = self.count = [0]
+        limit = config.max_iterations
+
+        # A closure over plain values, not a bound method: the condition must not
+        # reference the object that holds it (a cycle through C++ is never collected).
+        def stop() -> bool:
+            count[0] += 1
+            return count[0] > limit
+
+        self._stop = stop  # referenced for as long as OMPL may call it
+        timed = ob.timedPlannerTerminationCondition(config.budget_s)
+        self.ptc = timed if spec.threaded else ob.plannerOrTerminationCondition(
+            ob.PlannerTerminationCondition(stop), timed)
+
+
 def set_ompl_verbosity(verbose: bool) -> None:
     """Silence OMPL's console output (its default level is DEBUG) unless ``verbose``.
 
@@ -283,16 +304,10 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     g[0], g[1] = float(g_attach[0]), float(g_attach[1])
     ss.setStartAndGoalStates(s, g, max(1e-6, min(problem.goal_tolerance, 0.5)))
 
-    count = [0]
-
-    def stop() -> bool:
-        count[0] += 1
-        return count[0] > config.max_iterations
-
-    timed = ob.timedPlannerTerminationCondition(config.budget_s)
-    ptc = timed if spec.threaded else ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(stop), timed)
+    budget = Budget(spec, config)
+    count = budget.count
     t_solve = time.perf_counter()
-    ss.solve(ptc)
+    ss.solve(budget.ptc)
     elapsed = time.perf_counter() - t_solve
     hit_budget = elapsed >= config.budget_s * 0.999 and count[0] <= config.max_iterations
     if hit_budget and not spec.threaded:

@@ -29,7 +29,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from ompl_checkreset.planning import PlannerConfig, PlanStatus, planner_spec
+from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec
 from validity.spacetime import TimedValidity
 
 # Planners whose space-time use was tried from Python (others may work; they are allowed).
@@ -148,15 +148,9 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     planner.setProblemDefinition(pdef)
     planner.setup()
 
-    count = [0]
-
-    def stop() -> bool:
-        count[0] += 1
-        return count[0] > config.max_iterations
-
-    timed = ob.timedPlannerTerminationCondition(config.budget_s)
-    ptc = timed if spec.threaded else ob.plannerOrTerminationCondition(ob.PlannerTerminationCondition(stop), timed)
-    planner.solve(ptc)
+    budget = Budget(spec, config)
+    count = budget.count
+    planner.solve(budget.ptc)
     exact = pdef.hasExactSolution()
     if not (exact or pdef.hasApproximateSolution()):
         return TimedPlan(PlanStatus.FAILED, empty.path, empty.times, time.perf_counter() - t_begin, count[0])

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.errors import ConfigError, as_point
 from ompl_checkreset.geometry import discs_hit_static
 from validity.footprints import SHAPES
 
@@ -30,14 +30,7 @@ MAX_SIDE = 4096
 FOOTPRINTS = (*SHAPES, "risk")
 
 
-def _pair(name: str, value: Any) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"must be two numbers (x, y) in cells, got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ConfigError(name, f"must be finite, got {value!r}")
-    return (x, y)
+_pair = as_point
 
 
 @dataclass(frozen=True, eq=False)
