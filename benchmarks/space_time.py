@@ -46,17 +46,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--iterations", type=int, default=2000)
+    ap.add_argument("--scenarios", default="default,dense", help="comma-separated presets")
+    ap.add_argument("--configs", default=",".join(str(i) for i in range(len(CONFIGS))),
+                    help="comma-separated indices into CONFIGS (default: all)")
     args = ap.parse_args(argv)
-    jobs = [(p, ci, s, args.iterations) for p in ("default", "dense") for ci in range(len(CONFIGS))
-            for s in range(args.seeds)]
+    scenarios = args.scenarios.split(",")
+    chosen = [int(i) for i in args.configs.split(",")]
+    jobs = [(p, ci, s, args.iterations) for p in scenarios for ci in chosen for s in range(args.seeds)]
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, jobs))
     print(f"seeds 0..{args.seeds - 1}, RRT ({args.iterations} iterations)\n")
     print("| scenario | configuration | reached | collisions | checks, mean (median) | detours "
           "| arrival / straight-line time | path / straight line | planning per replan, median ms |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for preset in ("default", "dense"):
-        for label, _, _ in CONFIGS:
+    for preset in scenarios:
+        for label, _, _ in (CONFIGS[i] for i in chosen):
             rr = [r for r in rows if r["preset"] == preset and r["config"] == label]
             print(f"| {preset} | {label} | {sum(r['reached'] for r in rr)}/{len(rr)} | "
                   f"{sum(r['collisions'] for r in rr)} | {statistics.mean(r['checks'] for r in rr):.2f} "
