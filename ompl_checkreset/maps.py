@@ -588,9 +588,6 @@ def default_endpoints(
     return (float(px[s]), float(py[s])), (float(px[g]), float(py[g]))
 
 
-_point = as_point
-
-
 def _components_at(
     labels: NDArray[np.int32], blocked: NDArray[np.bool_], p: Point, r: float, k: int
 ) -> set[int]:
@@ -639,7 +636,7 @@ def check_connected(
     b = _as_map(blocked)
     r, margin, k = _check_robot(robot_radius, margin, cells_per_unit)
     h, w = b.shape
-    pts = {"start": _point("start", start), "goal": _point("goal", goal)}
+    pts = {"start": as_point("start", start), "goal": as_point("goal", goal)}
     for name, (x, y) in pts.items():
         if not (r <= x <= w - r and r <= y <= h - r):
             raise ConfigError(

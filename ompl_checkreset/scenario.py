@@ -30,9 +30,6 @@ MAX_SIDE = 4096
 FOOTPRINTS = (*SHAPES, "risk")
 
 
-_pair = as_point
-
-
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """Everything that defines an episode; with the seed, a run is a pure function of it.
@@ -154,7 +151,7 @@ class Scenario:
             m.setflags(write=False)
             fix("static_map", m)
         for name in ("start", "goal"):
-            p = _pair(name, getattr(self, name))
+            p = as_point(name, getattr(self, name))
             fix(name, p)
             r = self.robot_radius
             if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
@@ -168,7 +165,7 @@ class Scenario:
         for name in ("obstacle_radius_range", "obstacle_speed_range"):
             v = getattr(self, name)
             if v is not None:
-                lo, hi = _pair(name, v)
+                lo, hi = as_point(name, v)
                 if not 0 <= lo <= hi:
                     raise ConfigError(name, f"must be (low, high) with 0 <= low <= high, got {v!r}")
                 fix(name, (lo, hi))

@@ -13,19 +13,10 @@ from scipy.sparse.csgraph import dijkstra
 
 import ompl_checkreset as ocr
 from ompl_checkreset.baselines.distance_propagation import BARRIER, descend, distance_field
+from ompl_checkreset.maps import read_movingai_map
 
 DATA = Path(__file__).parent / "data"
 EIGHT = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
-
-
-def read_movingai(path: Path) -> np.ndarray:
-    """Free mask [H, W] of a Moving AI .map ('.', 'G', 'S' passable); exactly H rows are read."""
-    lines = path.read_text().splitlines()
-    h = int(lines[1].split()[1])
-    w = int(lines[2].split()[1])
-    assert lines[3].strip() == "map"
-    rows = lines[4 : 4 + h]
-    return np.array([[ch in ".GS" for ch in row[:w]] for row in rows], dtype=bool)
 
 
 def geodesic(free: np.ndarray, target_xy) -> np.ndarray:
@@ -89,7 +80,7 @@ def worlds():
     rng = np.random.default_rng(12)
     out = {"maze": maze(12, rng), "rooms": rooms(41, rng), "random": rng.random((37, 53)) > 0.3}
     for name in ("tiny.map", "corridor.map"):
-        out[name] = read_movingai(DATA / name)
+        out[name] = ~read_movingai_map(DATA / name)  # free mask
     return out
 
 

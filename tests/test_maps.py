@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from assertions import config_error
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
@@ -47,15 +48,6 @@ SMALL = np.array(
 # publishes for it with occupied_thresh 0.6, free_thresh 0.2.
 TRINARY_PIXELS = np.array([[0, 254, 204, 101], [102, 205, 255, 128], [254, 254, 0, 254]], dtype=np.uint8)
 TRINARY_IMAGE_ORDER = np.array([[100, 0, -1, 100], [-1, 0, 0, -1], [0, 0, 100, 0]])
-
-
-def config_error(field: str, fn, *args, **kwargs) -> ConfigError:
-    with pytest.raises(ConfigError) as err:
-        fn(*args, **kwargs)
-    assert err.value.field == field, f"expected field {field!r}, got {err.value.field!r}: {err.value}"
-    assert str(err.value).startswith(f"{field}: ")
-    assert "\n" not in str(err.value)
-    return err.value
 
 
 # -- an independent model of the planner's free space ----------------------------------

@@ -6,18 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from assertions import config_error
 
-from ompl_checkreset import PRESETS, ConfigError, Scenario, load_scenario, preset
+from ompl_checkreset import PRESETS, Scenario, load_scenario, preset
 from ompl_checkreset.scenario import scenario_from_dict
-
-
-def config_error(field: str, fn, *args, **kwargs) -> ConfigError:
-    with pytest.raises(ConfigError) as err:
-        fn(*args, **kwargs)
-    assert err.value.field == field, f"expected field {field!r}, got {err.value.field!r}: {err.value}"
-    assert str(err.value).startswith(f"{field}: ")
-    assert "\n" not in str(err.value)
-    return err.value
 
 
 def small(**kw) -> Scenario:
