@@ -101,18 +101,22 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     bounds = ob.RealVectorBounds(2)
     # Sample only where the robot can be within the horizon: far denser than the whole map.
     reach = v.max_speed * problem.horizon
+    lo = tuple(float(max(problem.lower[i], start[i] - reach)) for i in range(2))
+    hi = tuple(float(min(problem.upper[i], start[i] + reach)) for i in range(2))
     for i in range(2):
-        bounds.setLow(i, float(max(problem.lower[i], start[i] - reach)))
-        bounds.setHigh(i, float(min(problem.upper[i], start[i] + reach)))
+        bounds.setLow(i, lo[i])
+        bounds.setHigh(i, hi[i])
     xy.setBounds(bounds)
     space = ob.SpaceTimeStateSpace(xy, float(v.max_speed))
     space.setTimeBounds(t0, t_end)
     si = ob.SpaceInformation(space)
-    si.setStateValidityChecker(lambda s: v.state_valid(*_xyt(s)))
+    # Arrival-time rasters of the sampled box: most checks become lookups (validity.spacetime).
+    fast = v.prepare(lo, hi, t_end, t0)
+    si.setStateValidityChecker(lambda s: fast.state_valid(*_xyt(s)))
 
     class Motion(ob.MotionValidator):
         def checkMotion(self, s1, s2) -> bool:  # noqa: N802 (OMPL's name)
-            return v.motion_valid(*_xyt(s1), *_xyt(s2))
+            return fast.motion_valid(*_xyt(s1), *_xyt(s2))
 
     motion = Motion(si)
     si.setMotionValidator(motion)
