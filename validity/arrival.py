@@ -110,19 +110,41 @@ def _worst_arrival(x: NDArray, seen: float, v: float) -> NDArray:
     return np.where(x <= 0, -np.inf, seen + x / v)
 
 
-def _risk_arrival(x: NDArray, seen: float, v: float, dt: float, table: NDArray, upper: bool) -> NDArray:
+# Risk tables are inverted on a grid of this many steps of radius (per unit step length).
+_INV_STEP = 0.01
+_inverses: dict[tuple[float, int], NDArray[np.float64]] = {}
+
+
+def _first_steps(table: NDArray, key: float, need: NDArray, upper: bool) -> NDArray:
+    """A bound from below (or above) on the first ``n`` with ``table[n] >= need``, as floats.
+
+    From the table's inverse on a grid of ``_INV_STEP`` (``need`` rounded
+    down, or up, to it: the table is non-decreasing); ``len(table)`` stands
+    for "beyond the table" (a bound from below; from above it means none).
+    """
+    inv = _inverses.get((key, len(table)))
+    if inv is None:
+        grid = np.arange(int(table[-1] / _INV_STEP) + 2) * _INV_STEP
+        inv = _inverses[(key, len(table))] = np.searchsorted(table, grid, side="left").astype(float)
+    g = need * (1.0 / _INV_STEP)
+    if upper:
+        g = np.ceil(g + 1e-9)
+        n = np.where(g < len(inv), inv[np.clip(g, 0, len(inv) - 1).astype(np.int64)], float(len(table)))
+    else:
+        n = inv[np.clip(np.floor(g - 1e-9), 0, len(inv) - 1).astype(np.int64)]
+    return n
+
+
+def _risk_arrival(x: NDArray, seen: float, v: float, dt: float, table: NDArray, upper: bool,
+                  key: float = 0.0) -> NDArray:
     """Arrival time of a risk footprint at ``x = d - b`` (see the module docstring), a bound from below or above."""
     if v <= 0:
         return np.where(x <= 0, -np.inf, np.inf)
     step_len = v * dt
-    need = x / step_len - _STEP_TOL
-    # The first n with T[n] >= need, rounded toward fewer (low) or more (up) steps.
-    n = np.searchsorted(table, need + (1e-9 if upper else -1e-9), side="left").astype(float)
-    if upper:
-        steps = np.where(n >= len(table), np.inf, (n - 1.0 + _STEP_TOL) * dt)
-    else:
-        steps = np.minimum(n, len(table)) * dt - dt
-    return np.where(x <= 0, -np.inf, seen + np.maximum(x / v, steps))
+    # The first n with T[n] >= x / L - tol, rounded toward fewer (low) or more (up) steps.
+    n = _first_steps(table, key, x * (1.0 / step_len) - _STEP_TOL, upper)
+    steps = np.where(n >= len(table), np.inf, (n - 1.0 + _STEP_TOL) * dt) if upper else n * dt - dt
+    return np.where(x <= 0, -np.inf, seen + np.maximum(x * (1.0 / v), steps))
 
 
 def _box(window: Window, k: int, cx: float, cy: float, reach: float) -> tuple[int, int, int, int] | None:
@@ -242,6 +264,7 @@ def arrival_bounds(footprints: Footprints, k: int, window: Window, t_cap: float,
     low = np.full((window.rows, window.cols), float(t_cap))
     up = np.full((window.rows, window.cols), np.inf)
     table = _risk_table(fp, t_cap)
+    eps = float(fp.risk_eps)
     h = 1.0 / k
     disc = fp.shape == "disc"
     for i in range(len(fp)):
@@ -254,8 +277,8 @@ def arrival_bounds(footprints: Footprints, k: int, window: Window, t_cap: float,
         gx_min, gx_max = _gaps(c_lo, c_hi, k, cx)
         gy_min, gy_max = _gaps(r_lo, r_hi, k, cy)
         sl = (slice(r_lo - window.r0, r_hi - window.r0), slice(c_lo - window.c0, c_hi - window.c0))
-        a_low = _risk_arrival(_distances(disc, gy_min, gx_min) - SPACE_TOL - b, seen, v, fp.dt, table, upper=False)
-        a_up = _risk_arrival(_distances(disc, gy_max, gx_max) + SPACE_TOL - b, seen, v, fp.dt, table, upper=True)
+        a_low = _risk_arrival(_distances(disc, gy_min, gx_min) - SPACE_TOL - b, seen, v, fp.dt, table, False, eps)
+        a_up = _risk_arrival(_distances(disc, gy_max, gx_max) + SPACE_TOL - b, seen, v, fp.dt, table, True, eps)
         np.minimum(low[sl], a_low - TIME_TOL, out=low[sl])
         np.minimum(up[sl], a_up + TIME_TOL, out=up[sl])
     return ArrivalBounds(low, up, window, float(t_cap))
@@ -310,6 +333,7 @@ def risk_motion_bound(footprints: Footprints, k: int, window: Window, t_cap: flo
     if len(fp) == 0:
         return out
     table = _risk_table(fp, t_cap)
+    eps = float(fp.risk_eps)
     n_hi = int(math.ceil(max(0.0, t_cap - float(fp.seen_at.min())) / fp.dt)) + 1
     excess = risk_line_excess(fp.risk_eps, n_hi, int(math.ceil(half_hi / fp.dt)))
     h = 1.0 / k
@@ -329,7 +353,15 @@ def risk_motion_bound(footprints: Footprints, k: int, window: Window, t_cap: flo
         gx, _ = _gaps(c_lo, c_hi, k, cx)
         gy, _ = _gaps(r_lo, r_hi, k, cy)
         x = _distances(disc, gy, gx) - SPACE_TOL - b
-        a = np.maximum(_worst_arrival(x, seen, v), _risk_arrival(x - lam, seen, v, fp.dt, table, upper=False))
+        if v > 0:
+            # The later of the worst-case arrival, seen + x / v, and the risk arrival at x - lam (whose own
+            # worst-case term, (x - lam) / v, is the smaller).
+            n = _first_steps(table, eps, (x - lam) * (1.0 / (v * fp.dt)) - _STEP_TOL, upper=False)
+            a = np.maximum(x * (1.0 / v), n * fp.dt - fp.dt)
+            a += seen
+            a[x <= 0] = -np.inf
+        else:
+            a = np.where(x <= 0, -np.inf, np.inf)
         sl = (slice(r_lo - window.r0, r_hi - window.r0), slice(c_lo - window.c0, c_hi - window.c0))
         np.minimum(out[sl], a - TIME_TOL, out=out[sl])
     return out

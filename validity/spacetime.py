@@ -31,6 +31,17 @@ from validity.footprints import Footprints, segment_hit_times
 
 # Risk footprints: motion rasters for half-durations up to this, in powers of two (longer: the exact test).
 _RISK_MAX_HALF = 256.0
+# Motions are first tested on blocks of this many cells a side (the minimum of the cells' bounds).
+_BLOCK = 8
+
+
+def _block_min(arr: NDArray[np.float64]) -> tuple[memoryview, int, int]:
+    """The minimum of ``arr`` over blocks of ``_BLOCK`` x ``_BLOCK`` cells (``-inf`` past its edge), flat."""
+    rows, cols = arr.shape
+    br, bc = -(-rows // _BLOCK), -(-cols // _BLOCK)
+    pad = np.full((br * _BLOCK, bc * _BLOCK), -np.inf)
+    pad[:rows, :cols] = arr
+    return memoryview(np.ascontiguousarray(pad.reshape(br, _BLOCK, bc, _BLOCK).min(axis=(1, 3))).reshape(-1)), br, bc
 
 
 @dataclass(frozen=True)
@@ -217,10 +228,11 @@ class PreparedTimedValidity:
         self._low = memoryview(np.ascontiguousarray(bounds.low).reshape(-1))
         self._up = memoryview(np.ascontiguousarray(bounds.up).reshape(-1))
         self._motion = memoryview(np.ascontiguousarray(motion).reshape(-1))
-        self._risk_levels: dict[float, memoryview] = {}
+        self._motion_blocks, self._br, self._bc = _block_min(motion)
+        self._risk_levels: dict[float, tuple[memoryview, memoryview]] = {}
         self.counts = {"state_fast": 0, "state_exact": 0, "motion_fast": 0, "motion_exact": 0}
 
-    def _risk_level(self, t0: float, half_duration: float) -> memoryview | None:
+    def _risk_level(self, t0: float, half_duration: float) -> tuple[memoryview, memoryview] | None:
         """The risk motion raster for a motion from ``t0`` of half-duration ``half_duration``.
 
         One per power of two ``m`` of the half-duration (for ``(m / 2, m]``),
@@ -239,7 +251,7 @@ class PreparedTimedValidity:
             arr = risk_motion_bound(self.exact.footprints, self._k, self._win, self._t_cap, self._t_start,
                                     m / 2 if m > 1 else 0.0, m)
             self._arrays += (arr,)
-            level = self._risk_levels[m] = memoryview(arr.reshape(-1))
+            level = self._risk_levels[m] = (memoryview(arr.reshape(-1)), _block_min(arr)[0])
         return level
 
     def state_valid(self, x: float, y: float, t: float) -> bool:
@@ -294,13 +306,26 @@ class PreparedTimedValidity:
         if 0 <= lr < wr and 0 <= lc < wc and t1 >= self._up[lr * wc + lc]:
             counts["motion_fast"] += 1
             return False  # the end is covered: the exact test finds it
-        motion = self._motion
-        level = None
+        level = level_blocks = None
         if self._risk:
-            level = self._risk_level(t0, dt / 2)
-            if level is None:
+            levels = self._risk_level(t0, dt / 2)
+            if levels is None:
                 counts["motion_exact"] += 1
                 return self.exact.motion_valid(x0, y0, t0, x1, y1, t1)
+            level, level_blocks = levels
+        # Blocks first (window coordinates): one lookup per block crossed, the cells' minimum.
+        blocks, br, bc = self._motion_blocks, self._br, self._bc
+        for r, c, f in segment_cells((x0 * k - c0) / _BLOCK, (y0 * k - r0) / _BLOCK,
+                                     (x1 * k - c0) / _BLOCK, (y1 * k - r0) / _BLOCK):
+            if not (0 <= r < br and 0 <= c < bc):
+                break
+            i = r * bc + c
+            if t0 + f * dt >= blocks[i] or (level_blocks is not None and t1 >= level_blocks[i]):
+                break
+        else:
+            counts["motion_fast"] += 1
+            return True
+        motion = self._motion
         for r, c, f in segment_cells(x0 * k, y0 * k, x1 * k, y1 * k):
             lr, lc = r - r0, c - c0
             if not (0 <= lr < wr and 0 <= lc < wc):
