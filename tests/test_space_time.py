@@ -1,4 +1,4 @@
-"""Space-time planning (issue 7, in progress): time-aware validity, the OMPL space-time bridge, the loop's modes."""
+"""Space-time planning (issue 7): time-aware validity, the OMPL space-time bridge, the loop's modes."""
 
 from __future__ import annotations
 
@@ -105,6 +105,25 @@ def test_space_time_mode_episode_is_collision_free(seed):
     assert audit_trace(r.trace).clean
     steps = np.hypot(*np.diff(r.trace.robot, axis=0).T)
     assert np.all(steps <= sc.robot_speed * sc.dt + 1e-9)
+
+
+# The issue's safety test: zero collisions on 50 seeds of `paper` and `dense` in both modes. The (x, y)
+# mode runs the default planner (RRTConnect, 5000 iterations); the space-time mode runs RRT with 1000
+# iterations instead of 5000 to keep the suite short (about 2 minutes for all 200 episodes on 2 cores;
+# fewer iterations make shorter plans and more checks, not fewer safety checks: every executed step is
+# still scanned exactly against the footprints).
+MODES = {"xy": PlannerConfig(), "space-time": PlannerConfig("RRT", max_iterations=1000)}
+
+
+@pytest.mark.parametrize("seed", range(50))
+@pytest.mark.parametrize("mode", list(MODES))
+@pytest.mark.parametrize("preset", ["paper", "dense"])
+def test_fifty_seeds_of_paper_and_dense_are_collision_free_in_both_modes(preset, mode, seed):
+    sc = ocr.preset(preset, seed=seed)
+    r = ocr.run_episode(sc, MODES[mode], policy_config=ocr.CheckResetConfig(planning=mode))
+    assert r.reached_goal and r.collisions == 0
+    report = audit_trace(r.trace)
+    assert report.clean, report
 
 
 @pytest.mark.parametrize("seed", range(4))
