@@ -53,6 +53,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--obstacle-speed-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="each obstacle's speed bound drawn uniformly from [LO, HI]")
     p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
+    p.add_argument("--line-of-sight", action="store_true",
+                   help="a check sees only obstacles in sight through the static map")
     p.add_argument("--footprint", help=f"footprint model: {', '.join(FOOTPRINTS)}")
     p.add_argument("--risk-eps", type=float, metavar="EPS",
                    help="exceedance probability of --footprint risk, in (0, 1) (default 1e-3)")
@@ -142,6 +144,8 @@ def _scenario(args: argparse.Namespace) -> Scenario:
                            ("obstacle_speed_range", "obstacle_speed_range")):
         if getattr(args, arg) is not None:
             changes[fieldname] = tuple(getattr(args, arg))
+    if args.line_of_sight:
+        changes["line_of_sight"] = True
     if args.start is not None:
         changes["start"] = tuple(args.start)
     if args.goal is not None:

@@ -197,7 +197,7 @@ def run_episode(
     # One seed, separate streams: obstacle motion never depends on planning.
     world_seq, policy_seq = np.random.SeedSequence(scenario.seed).spawn(2)
     world = World(scenario, np.random.default_rng(world_seq))
-    sensor = Sensor(world, scenario.sensor_range)
+    sensor = Sensor(world, scenario.sensor_range, line_of_sight=scenario.line_of_sight, blocked=scenario.blocked)
     pol = make_policy(policy, scenario, pconf, np.random.default_rng(policy_seq), policy_config)
 
     dt = scenario.dt
@@ -217,11 +217,11 @@ def run_episode(
             if math.dist(nxt, robot) > max_step:
                 raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
                                    f"(limit {scenario.robot_speed * dt:g})")
-            belief = getattr(pol, "belief", None)
+            last = getattr(pol, "last_seen", None)
             n = len(world.positions)
-            # What the robot knew when it took step k: last sighting per obstacle.
-            log_.seen.append(np.rint(belief.seen_at / dt).astype(np.int64) if belief is not None
-                             else np.full(n, k, dtype=np.int64))
+            # What the robot knew when it took step k: last sighting per obstacle (-1: never seen).
+            log_.seen.append(np.where(np.isnan(last), -1, np.rint(np.nan_to_num(last) / dt)).astype(np.int64)
+                             if last is not None else np.full(n, k, dtype=np.int64))
             world.step()
             robot = nxt
             log_.robots.append(robot.copy())

@@ -83,13 +83,14 @@ def episode_blueprint(prefixes: Sequence[str] = ("",)) -> rrb.Blueprint:
 
 
 def _footprints_at(trace: Trace, k: int) -> Footprints:
-    n = trace.obstacles.shape[1]
-    seen = trace.seen_step[k]
+    """The footprints the robot had when it decided step ``k`` (of the obstacles it had seen)."""
+    ids = np.flatnonzero(trace.seen_step[k] >= 0)
+    seen = trace.seen_step[k, ids]
     return Footprints(
-        centers=trace.obstacles[seen, np.arange(n)],
+        centers=trace.obstacles[seen, ids],
         seen_at=seen * trace.dt,
-        speeds=trace.obstacle_speed,
-        base_radius=trace.obstacle_radius + trace.robot_radius,
+        speeds=trace.obstacle_speed[ids],
+        base_radius=trace.obstacle_radius[ids] + trace.robot_radius,
         shape="disc" if trace.footprint == "risk" else trace.footprint,
         risk_eps=trace.risk_eps if trace.footprint == "risk" else None,
         dt=trace.dt,
@@ -145,9 +146,12 @@ def record_trace(
                 radii=np.tile(np.maximum(trace.obstacle_radius, 0.5), steps + 1),
             ).partition([n] * (steps + 1)),
         )
-        centers = trace.obstacles[trace.seen_step, np.arange(n)[None, :]]  # (T+1, N, 2)
-        elapsed = (seq[:, None] - trace.seen_step) * trace.dt
+        known = trace.seen_step >= 0  # -1: never seen yet (a limited sensor), no footprint to draw
+        seen = np.where(known, trace.seen_step, 0)
+        centers = trace.obstacles[seen, np.arange(n)[None, :]]  # (T+1, N, 2)
+        elapsed = (seq[:, None] - seen) * trace.dt
         radius = trace.obstacle_radius + trace.robot_radius + trace.obstacle_speed * np.maximum(0.0, elapsed)
+        radius = np.where(known, radius, 0.0)
         half = np.repeat(radius.reshape(-1, 1), 2, axis=1)
         shape_cls = rr.Ellipses2D if trace.footprint in ("disc", "risk") else rr.Boxes2D
         rec.send_columns(

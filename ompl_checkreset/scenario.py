@@ -51,7 +51,10 @@ class Scenario:
             or ``"risk"`` (discs that hold a random-walk obstacle with
             probability at least ``1 - risk_eps``; docs/concepts.md).
         risk_eps: exceedance probability of ``"risk"`` footprints, in (0, 1).
-        sensor_range: a check observes obstacles within this distance, cells (``inf``: all).
+        sensor_range: a check observes obstacles within this distance, cells
+            (``inf``: all). A finite range also limits the initial survey; the
+            obstacles never seen are tracked as a region (docs/concepts.md).
+        line_of_sight: a check sees only obstacles in sight through the static map.
         dt: length of one simulation step, time units.
         max_steps: step limit of an episode.
         seed: the episode's seed (non-negative integer).
@@ -80,6 +83,7 @@ class Scenario:
     footprint: str = "disc"
     risk_eps: float = 1e-3
     sensor_range: float = math.inf
+    line_of_sight: bool = False
     dt: float = 1.0
     max_steps: int = 5000
     seed: int = 0
@@ -130,6 +134,9 @@ class Scenario:
         for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "obstacle_speed", "spawn_clearance"):
             if getattr(self, name) < 0:
                 raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+        if not isinstance(self.line_of_sight, (bool, np.bool_)):
+            raise ConfigError("line_of_sight", f"must be true or false, got {self.line_of_sight!r}")
+        fix("line_of_sight", bool(self.line_of_sight))
         if self.obstacle_motion not in MOTIONS:
             raise ConfigError("obstacle_motion", f"must be one of {', '.join(MOTIONS)}, got {self.obstacle_motion!r}")
         if self.footprint not in FOOTPRINTS:
@@ -259,6 +266,12 @@ class Scenario:
             out.append(
                 f"{which} ({self.max_obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
                 "the robot cannot always escape, so zero collisions is not guaranteed"
+            )
+        need = self.robot_radius + self.max_obstacle_radius + self.max_obstacle_speed * self.dt + 1.5
+        if self.sensor_range < need:
+            out.append(
+                f"sensor_range ({self.sensor_range:g}) < {need:g} (radii + one obstacle step + raster margin): "
+                "after a check the robot may have no safe move, so zero collisions is not guaranteed"
             )
         return out
 

@@ -32,7 +32,8 @@ class Trace:
         seed: the episode seed.
         seen_step: (T+1, N) step index of the last sighting of each obstacle
             known when step k was decided (row T repeats row T-1); footprint k
-            of obstacle i is centred at ``obstacles[seen_step[k, i], i]``.
+            of obstacle i is centred at ``obstacles[seen_step[k, i], i]``; ``-1``:
+            not seen yet (a limited sensor, docs/concepts.md).
         footprint: footprint model, ``"disc"``, ``"square"`` or ``"risk"``.
         risk_eps: the risk model's exceedance probability (``nan`` unless
             ``footprint == "risk"``; traces written before it existed load as ``nan``).

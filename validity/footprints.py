@@ -192,6 +192,12 @@ class Footprints:
         seen_at[ids] = t
         return Footprints(centers, seen_at, self.speeds, self.base_radius, self.shape, self.risk_eps, self.dt)
 
+    def take(self, ids: ArrayLike) -> Footprints:
+        """The footprints of obstacles ``ids`` only (rows in that order)."""
+        ids = np.asarray(ids, dtype=int)
+        return Footprints(self.centers[ids], self.seen_at[ids], self.speeds[ids], self.base_radius[ids],
+                          self.shape, self.risk_eps, self.dt)
+
 
 @dataclass(frozen=True)
 class Conflict:

@@ -31,9 +31,10 @@ from ompl_checkreset.path import position_at, time_parameterize
 from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.sensor import Sensor
+from ompl_checkreset.sensor import Sensor, cells_in_sight, cleared_subcells
 from validity.footprints import Footprints, first_conflict, segment_hit_times
 from validity.raster import footprint_raster
+from validity.unseen import UnseenRegion, first_conflict_unless_cleared, segments_clear_unless_cleared
 
 log = logging.getLogger(__name__)
 
@@ -139,7 +140,16 @@ class CheckAndReset:
         self._lower = (r, r)
         self._upper = (sc.width - r, sc.height - r)
         self._goal = np.asarray(sc.goal, dtype=float)
-        self._belief: Footprints | None = None
+        self._belief: Footprints | None = None  # every obstacle; rows of the never-seen ones are placeholders
+        self._seen = np.zeros(0, dtype=bool)
+        self._known: Footprints | None = None  # the footprints of the obstacles seen so far
+        # Limited sensors split them: seen by the latest observation (exact discs), or seen before and
+        # missed by it ("lost": a disc, but outside what that observation cleared, ``_cleared_last``).
+        self._fresh: Footprints | None = None
+        self._lost: Footprints | None = None
+        self._cleared_last: UnseenRegion | None = None
+        self._unseen: UnseenRegion | None = None  # where the never-seen ones could be (limited sensors)
+        self._stand_reach: float | None = None  # with line of sight: how near a hidden cell may be
         self._knots: NDArray | None = None
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
@@ -153,8 +163,8 @@ class CheckAndReset:
 
     # -- belief -------------------------------------------------------------
 
-    def _survey(self, sensor: Sensor) -> None:
-        obs = sensor.survey()
+    def _survey(self, sensor: Sensor, robot: NDArray) -> None:
+        obs = sensor.survey(robot)
         empty = Footprints(
             centers=np.zeros((len(sensor), 2)),
             seen_at=np.zeros(len(sensor)),
@@ -165,7 +175,20 @@ class CheckAndReset:
             dt=self.scenario.dt,
         )
         self._belief = empty.reset(obs.ids, obs.positions, obs.time)
+        self._seen = np.zeros(len(sensor), dtype=bool)
         self._observed_at = obs.time
+        self._sensor_speeds, self._sensor_radii = sensor.speeds, sensor.radii
+        if sensor.limited:
+            k = self.config.cells_per_unit
+            self._unseen = UnseenRegion.everywhere((self.scenario.height * k, self.scenario.width * k), k,
+                                                   0.0, 0.0, len(sensor))
+            if sensor.line_of_sight and self.scenario.blocked.any():
+                # One step of the fastest obstacle, both radii and the raster's discretization
+                # (validity.unseen: two half-diagonals, and one more for the robot's own sub-cell).
+                sc = self.scenario
+                self._stand_reach = (sc.max_obstacle_radius + sc.robot_radius + sc.max_obstacle_speed * sc.dt
+                                     + 1.5 * np.sqrt(2.0) / k + 0.05)
+        self._fold_in(obs.ids, robot, obs.time, sensor)
         if self.config.kalman:
             from ompl_checkreset.kalman import ConstantVelocityKF
 
@@ -179,8 +202,56 @@ class CheckAndReset:
         # Reset: the footprints of the obstacles seen shrink to their true size.
         self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
         self._observed_at = obs.time
+        self._fold_in(obs.ids, robot, obs.time, sensor)
         if self._kf is not None:
             self._kf.update(obs.ids, obs.positions, obs.time)
+
+    def _fold_in(self, ids: NDArray, robot: NDArray, t: float, sensor: Sensor) -> None:
+        """After an observation: which obstacles are known, and what it says about the others."""
+        self._seen[ids] = True
+        self._known = self._belief if self._seen.all() else self._belief.take(np.flatnonzero(self._seen))
+        self._fresh, self._lost, self._cleared_last = self._known, None, None
+        if self._unseen is None:
+            return
+        sc = self.scenario
+        k = self.config.cells_per_unit
+        origin, cleared = cleared_subcells(
+            robot, sensor.sensor_range, sc.blocked, k, line_of_sight=sensor.line_of_sight,
+            # The world moves every obstacle as a disc of the largest radius clear of the map.
+            walls_clear=sc.max_obstacle_radius > 0,
+        )
+        passable = None
+        if sc.blocked.any() and sc.max_obstacle_radius > 0:
+            rows = np.arange(origin[0], origin[0] + cleared.shape[0]) // k
+            cols = np.arange(origin[1], origin[1] + cleared.shape[1]) // k
+            passable = ~sc.blocked[np.ix_(rows, cols)]
+
+        def region(prior: UnseenRegion, who: NDArray[np.bool_]) -> UnseenRegion:
+            n = int(who.sum())
+            speed = float(self._sensor_speeds[who].max()) if n else 0.0
+            radius = float(self._sensor_radii[who].max()) + sc.robot_radius if n else 0.0
+            return prior.observe(t, cleared, origin, count=n, speed=speed, base_radius=radius, passable=passable)
+
+        if self._unseen.active:
+            self._unseen = region(self._unseen, ~self._seen)
+        now = np.zeros(len(self._seen), dtype=bool)
+        now[ids] = True
+        lost = self._seen & ~now
+        if lost.any():
+            self._fresh = self._belief.take(np.flatnonzero(now))
+            self._lost = self._belief.take(np.flatnonzero(lost))
+            blank = UnseenRegion.everywhere(self._unseen.arrival.shape, k, 0.0, 0.0, int(lost.sum()))
+            self._cleared_last = region(blank, lost)
+
+    def _path_conflict(self, knots: NDArray, times: NDArray) -> float:
+        """First time any footprint or unseen obstacle could meet a timed path (``inf``: never)."""
+        c = first_conflict(knots, times, self._fresh)
+        out = np.inf if c is None else c.time
+        if self._unseen is not None:
+            out = min(out, self._unseen.first_conflict_time(knots, times))
+        if self._lost is not None:
+            out = min(out, first_conflict_unless_cleared(self._lost, self._cleared_last, knots, times))
+        return out
 
     # -- planning -----------------------------------------------------------
 
@@ -190,17 +261,13 @@ class CheckAndReset:
     def _raster(self, t: float, robot: NDArray, inflate: bool) -> NDArray[np.bool_]:
         k = self.config.cells_per_unit
         grid = self._static.copy()
-        return footprint_raster(
-            self._belief,
-            grid.shape,
-            k,
-            t,
-            origin_xy=robot if inflate else None,
-            robot_speed=self.scenario.robot_speed,
-            horizon=self.config.horizon if inflate else 0.0,
-            margin=0.5 * self.planner.resolution,
-            out=grid,
-        )
+        kw = dict(origin_xy=robot if inflate else None, robot_speed=self.scenario.robot_speed,
+                  horizon=self.config.horizon if inflate else 0.0, margin=0.5 * self.planner.resolution)
+        # Lost and never-seen obstacles are left out: where they could be is
+        # outside what the latest check cleared, unexplored space that plans
+        # cross optimistically (their growing discs would close every corridor
+        # of a maze); the conflict scan stops the robot before it meets them.
+        return footprint_raster(self._fresh, grid.shape, k, t, out=grid, **kw)
 
     def _adopt(self, t: float, knots: NDArray, times: NDArray, partial: bool) -> None:
         self._knots, self._times = knots, times
@@ -217,7 +284,7 @@ class CheckAndReset:
         from validity.spacetime import TimedValidity
 
         sc = self.scenario
-        validity = TimedValidity(self._belief, self._static, self.config.cells_per_unit, sc.robot_speed,
+        validity = TimedValidity(self._known, self._static, self.config.cells_per_unit, sc.robot_speed,
                                  self.planner.resolution)
         problem = SpaceTimeProblem(validity, self._lower, self._upper, robot, t, self._goal, sc.goal_tolerance,
                                    self.config.space_time_horizon)
@@ -250,8 +317,7 @@ class CheckAndReset:
         if not partial:
             knots = np.vstack([knots, knots[-1:]])
             times = np.append(times, np.inf)
-        c = first_conflict(knots, times, self._belief)
-        return np.inf if c is None else c.time
+        return self._path_conflict(knots, times)
 
     def _remaining(self, t: float, robot: NDArray) -> tuple[NDArray, NDArray]:
         """The rest of the current plan from ``robot`` at ``t``."""
@@ -348,15 +414,46 @@ class CheckAndReset:
         # the goal only within tolerance): scan that wait too, open-ended.
         knots = np.vstack([self._knots, self._knots[-1:]])
         times = np.append(self._times, np.inf)
-        c = first_conflict(knots, times, self._belief)
-        self._conflict_time = np.inf if c is None else c.time
+        self._conflict_time = self._path_conflict(knots, times)
 
     def _safe_for_step(self, t: float) -> bool:
         if self._knots is None:
             return False
         if self._partial and t >= self._times[-1] - _EPS:
             return False  # the end of a plan that stops short of the goal: check and plan on from here
-        return self._conflict_time > t + self.scenario.dt + _EPS
+        if not self._conflict_time > t + self.scenario.dt + _EPS:
+            return False
+        return self._standable(position_at(self._knots, self._times, t + self.scenario.dt)[None, :])[0]
+
+    def _standable(self, points: NDArray) -> NDArray[np.bool_]:
+        """(M,) whether a check at each point would see every cell an unseen obstacle could reach it from
+        within one step (docs/concepts.md, "Limited sensor range").
+
+        Only line of sight makes this a question: a range-only check clears
+        a disc about the robot. With occlusion, a corner can hide a cell
+        within reach; a robot that stopped there could find no safe move, so
+        it never steps there. The robot therefore always stands where
+        staying put is safe after a check.
+        """
+        out = np.ones(len(points), dtype=bool)
+        if self._stand_reach is None or not self._unseen.active:
+            return out
+        sc = self.scenario
+        h, w = sc.blocked.shape
+        reach = self._stand_reach
+        span = int(np.ceil(reach)) + 1
+        for i, p in enumerate(points):
+            x0, x1 = max(0, int(p[0]) - span), min(w, int(p[0]) + span + 1)
+            y0, y1 = max(0, int(p[1]) - span), min(h, int(p[1]) + span + 1)
+            cy, cx = np.mgrid[y0:y1, x0:x1]
+            cy, cx = cy.ravel(), cx.ravel()
+            # Distance from the point to each cell's square.
+            gx = np.maximum(np.maximum(cx - p[0], p[0] - (cx + 1.0)), 0.0)
+            gy = np.maximum(np.maximum(cy - p[1], p[1] - (cy + 1.0)), 0.0)
+            near = (np.hypot(gx, gy) <= reach) & ~sc.blocked[cy, cx]
+            if near.any():
+                out[i] = bool(cells_in_sight(p, np.column_stack([cx[near], cy[near]]), sc.blocked).all())
+        return out
 
     # -- fallback -----------------------------------------------------------
 
@@ -368,15 +465,25 @@ class CheckAndReset:
         reach = sc.robot_speed * sc.dt
         cand = np.vstack([robot[None, :], robot + reach * unit, robot + 0.5 * reach * unit])
         ok = ~segments_hit_static(np.repeat(robot[None, :], len(cand), 0), cand, sc.robot_radius, sc.blocked)
-        hit, _ = segment_hit_times(np.broadcast_to(robot, cand.shape), cand, t, t + sc.dt, self._belief)
+        here = np.broadcast_to(robot, cand.shape)
+        hit, _ = segment_hit_times(here, cand, t, t + sc.dt, self._fresh)
         safe = ok & ~np.isfinite(hit).any(axis=1)
+        if self._unseen is not None:
+            safe &= self._unseen.segments_clear(here, cand, t, t + sc.dt)
+        if self._lost is not None:
+            safe &= segments_clear_unless_cleared(self._lost, self._cleared_last, here, cand, t, t + sc.dt)
+            safe[safe] = self._standable(cand[safe])
         if safe.any():
             idx = np.flatnonzero(safe)
             best = idx[np.argmin(np.hypot(*(cand[idx] - self._goal).T), axis=0)]
             return cand[best].copy()
         # Nothing is provably safe: take the valid move ending farthest from all footprints.
         idx = np.flatnonzero(ok)
-        clear = self._belief.clearance(cand[idx], t + sc.dt)
+        clear = self._known.clearance(cand[idx], t + sc.dt)
+        if self._unseen is not None and self._unseen.active:
+            # How far the unseen region is from reaching each end, in cells.
+            slack = (self._unseen._lookup(cand[idx]) - (t + sc.dt)) * max(self._unseen.speed, 1e-6)
+            clear = np.minimum(clear, slack)
         # Warn once per streak of such steps, not every step.
         report = log.debug if self._last_unsafe == t - sc.dt else log.warning
         report("t=%g: no step is free of every footprint; moving to the largest clearance", t)
@@ -388,13 +495,32 @@ class CheckAndReset:
 
     @property
     def belief(self) -> Footprints | None:
-        """The current footprints (``None`` before the survey)."""
-        return self._belief
+        """The footprints of the obstacles seen so far, rows in the order of ``seen_ids`` (``None`` before
+        the survey)."""
+        return self._known
+
+    @property
+    def seen_ids(self) -> NDArray[np.int64]:
+        """Indices of the obstacles seen so far."""
+        return np.flatnonzero(self._seen)
+
+    @property
+    def last_seen(self) -> NDArray[np.float64] | None:
+        """(N,) time of each obstacle's last sighting, ``nan`` if never seen (``None`` before the survey)."""
+        if self._belief is None:
+            return None
+        return np.where(self._seen, self._belief.seen_at, np.nan)
+
+    @property
+    def unseen(self) -> UnseenRegion | None:
+        """Where never-seen obstacles could be (``None`` with an unlimited sensor)."""
+        return self._unseen
 
     def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
         """Initial survey (not counted as a check) and the first plan."""
-        self._survey(sensor)
-        self._replan(t, np.asarray(robot_xy, dtype=float))
+        robot = np.asarray(robot_xy, dtype=float)
+        self._survey(sensor, robot)
+        self._replan(t, robot)
 
     def _warning(self, t: float) -> bool:
         """Whether a predicted obstacle course comes close to the plan soon (the Kalman early warning)."""
@@ -409,7 +535,7 @@ class CheckAndReset:
         pred = self._kf.predict(times)  # (T, N, 2)
         d = np.hypot(*(pred - plan[:, None, :]).transpose(2, 0, 1))
         near = d < self._radii[None, :] + sc.robot_radius + self.config.warning_distance
-        return bool(near.any())
+        return bool(near[:, self._kf.seen].any())
 
     def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
         robot = np.asarray(robot_xy, dtype=float)

@@ -104,7 +104,7 @@ class DistancePropagation:
 
     def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
         """The initial survey and a converged field."""
-        obs = sensor.survey()
+        obs = sensor.survey(robot_xy)
         free = self._free_now(obs.positions)
         t0 = time.perf_counter()
         if self.config.clearance_penalty > 0:
