@@ -126,3 +126,13 @@ def test_cli_flags():
 def test_infinite_range_with_line_of_sight_is_allowed():
     sc = ocr.preset("maze", seed=0, line_of_sight=True)
     assert math.isinf(sc.sensor_range) and sc.line_of_sight
+
+
+def test_space_time_plans_keep_clear_of_the_unseen_region():
+    from ompl_checkreset.planning import PlannerConfig
+
+    sc = ocr.preset("default", seed=0, sensor_range=60.0)
+    r = ocr.run_episode(sc, PlannerConfig("RRT", max_iterations=1000),
+                        policy_config=ocr.CheckResetConfig(planning="space-time"))
+    assert r.reached_goal and r.collisions == 0 and r.summary()["unsafe_steps"] == 0
+    assert audit_trace(r.trace, substeps=10).clean

@@ -284,8 +284,12 @@ class CheckAndReset:
         from validity.spacetime import TimedValidity
 
         sc = self.scenario
+        # Never-seen obstacles as an arrival raster (validity.unseen); lost ones by their discs (sound).
+        unseen = self._unseen if self._unseen is not None and self._unseen.active else None
         validity = TimedValidity(self._known, self._static, self.config.cells_per_unit, sc.robot_speed,
-                                 self.planner.resolution)
+                                 self.planner.resolution,
+                                 extra_arrival=None if unseen is None else unseen.arrival,
+                                 extra_slope=0.0 if unseen is None else unseen.slope)
         problem = SpaceTimeProblem(validity, self._lower, self._upper, robot, t, self._goal, sc.goal_tolerance,
                                    self.config.space_time_horizon)
         result = solve_space_time(problem, self.planner, int(self._rng.integers(1, 2**31 - 1)))
