@@ -201,6 +201,7 @@ def _print_human(summary: dict) -> None:
         print(f"  avoided checks {s['detours']} detours, {s['waits']} waits, {s['slowdowns']} slowdowns")
     ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
     print(f"  path length    {s['path_length']:.1f} cells ({ratio:.3f} x straight line {s['straight_line']:.1f})")
+    print(f"  cost           {s['cost']:.1f} (the scenario's cost model: checks, time, path, collisions)")
     print(f"  planning time  {s['planning_time_s']:.3f} s   wall time {s['wall_time_s']:.3f} s")
 
 

@@ -51,6 +51,7 @@ class EpisodeResult:
         straight_line: start-goal distance, cells.
         planning_time_s: total solve wall time; ``planning_times_s`` per call.
         wall_time_s: wall time of the whole episode.
+        cost: the scenario's cost model applied to checks, time, path and collisions.
     """
 
     outcome: Outcome
@@ -70,6 +71,7 @@ class EpisodeResult:
     straight_line: float
     planning_time_s: float = field(compare=False)
     wall_time_s: float = field(compare=False)
+    cost: float
     planner: str
     policy: str
     seed: int
@@ -264,6 +266,7 @@ def run_episode(
         straight_line=scenario.straight_line,
         planning_time_s=float(sum(stats.planning_times_s)),
         wall_time_s=time.perf_counter() - wall0,
+        cost=scenario.episode_cost(stats.checks, steps * dt, polyline_length(robot_arr), collisions),
         planner=pconf.planner,
         policy=pol.name,
         seed=scenario.seed,

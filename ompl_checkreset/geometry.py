@@ -61,7 +61,8 @@ def _crosses_open_square(ax, ay, bx, by, cx, cy):
         ok &= moving | ((a > c) & (a < c + 1.0))
         lo = np.maximum(lo, tmin)
         hi = np.minimum(hi, tmax)
-    return ok & (lo < hi)
+    # A touch rounded into a crossing of 1e-12 of a piece (pieces are at most one cell) is still a touch.
+    return ok & (lo < hi - 1e-12)
 
 
 def _in_bounds(points: NDArray, radius: float, shape_rc: tuple[int, int]) -> NDArray[np.bool_]:

@@ -55,6 +55,12 @@ class Scenario:
             (``inf``: all). A finite range also limits the initial survey; the
             obstacles never seen are tracked as a region (docs/concepts.md).
         line_of_sight: a check sees only obstacles in sight through the static map.
+        cost_per_check, cost_per_time, cost_per_length, collision_penalty:
+            the cost model (docs/concepts.md, "Costs"): an episode costs
+            ``cost_per_check * checks + cost_per_time * time + cost_per_length
+            * path + collision_penalty * collisions``. A check is worth
+            ``cost_per_check / cost_per_time`` time units to the loop when it
+            weighs an alternative (``CheckResetConfig.check_cost``).
         dt: length of one simulation step, time units.
         max_steps: step limit of an episode.
         seed: the episode's seed (non-negative integer).
@@ -84,6 +90,10 @@ class Scenario:
     risk_eps: float = 1e-3
     sensor_range: float = math.inf
     line_of_sight: bool = False
+    cost_per_check: float = 10.0
+    cost_per_time: float = 1.0
+    cost_per_length: float = 0.0
+    collision_penalty: float = 1000.0
     dt: float = 1.0
     max_steps: int = 5000
     seed: int = 0
@@ -118,7 +128,8 @@ class Scenario:
         if self.seed >= 2**63:
             raise ConfigError("seed", f"must be below 2**63, got {self.seed}")
         floats = ("goal_tolerance", "robot_speed", "robot_radius", "obstacle_radius",
-                  "obstacle_speed", "sensor_range", "dt", "spawn_clearance", "risk_eps")
+                  "obstacle_speed", "sensor_range", "dt", "spawn_clearance", "risk_eps",
+                  "cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty")
         for name in floats:
             v = getattr(self, name)
             try:
@@ -131,7 +142,8 @@ class Scenario:
         for name in ("robot_speed", "dt", "sensor_range"):
             if getattr(self, name) <= 0:
                 raise ConfigError(name, f"must be > 0, got {getattr(self, name)}")
-        for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "obstacle_speed", "spawn_clearance"):
+        for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "obstacle_speed", "spawn_clearance",
+                     "cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty"):
             if getattr(self, name) < 0:
                 raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
         if not isinstance(self.line_of_sight, (bool, np.bool_)):
@@ -256,6 +268,11 @@ class Scenario:
         if unknown:
             raise ConfigError(sorted(unknown)[0], f"unknown field; allowed: {', '.join(field_names())}")
         return dataclasses.replace(self, **changes)
+
+    def episode_cost(self, checks: int, time: float, path_length: float, collisions: int) -> float:
+        """The cost model applied to one episode's counts."""
+        return (self.cost_per_check * checks + self.cost_per_time * time + self.cost_per_length * path_length
+                + self.collision_penalty * collisions)
 
     def warnings(self) -> list[str]:
         """Advisories that are not errors (the run is allowed, the guarantee weakened)."""

@@ -506,3 +506,23 @@ def test_start_or_goal_touching_a_static_cell_is_planned_and_reached(blocked_cel
     assert result.failed_plans == 0, result.summary()
     rep = audit_trace(result.trace)
     assert rep.clean, rep.describe()
+
+
+def test_the_cost_model_prices_checks_time_path_and_collisions():
+    sc = preset("dense", seed=2, cost_per_check=3.0, cost_per_time=0.5, cost_per_length=0.25,
+                    collision_penalty=100.0)
+    r = run_episode(sc)
+    expect = 3.0 * r.checks + 0.5 * r.sim_time + 0.25 * r.path_length + 100.0 * r.collisions
+    assert r.cost == pytest.approx(expect) and r.summary()["cost"] == pytest.approx(expect)
+    # Plan-once never checks and can collide: the penalty shows in its cost.
+    blind = run_episode(sc, policy="plan-once")
+    assert blind.checks == 0
+    assert blind.cost == pytest.approx(0.5 * blind.sim_time + 0.25 * blind.path_length + 100.0 * blind.collisions)
+
+
+@pytest.mark.parametrize("field", ["cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty"])
+def test_costs_must_be_finite_and_non_negative(field):
+    with pytest.raises(ConfigError, match=field):
+        preset("dense", **{field: -1.0})
+    with pytest.raises(ConfigError, match=field):
+        preset("dense", **{field: float("inf")})

@@ -244,7 +244,7 @@ class UnseenRegion:
         """(M,) whether straight motions ``p0[i] -> p1[i]`` over ``[t0, t1]`` stay clear of unseen obstacles."""
         a = np.asarray(p0, dtype=float).reshape(-1, 2)
         b = np.broadcast_to(np.asarray(p1, dtype=float).reshape(-1, 2), a.shape)
-        if not self.active:
+        if not self.active or len(a) == 0:
             return np.ones(len(a), dtype=bool)
         m = len(a)
         owner, _, unsafe, *_ = self._pieces(a, b, np.full(m, float(t0)), np.full(m, float(t1)), spacing, time_step)
@@ -293,7 +293,7 @@ def segments_clear_unless_cleared(footprints: Footprints, region: UnseenRegion, 
     """(M,) the segment version of :func:`first_conflict_unless_cleared`."""
     a = np.asarray(p0, dtype=float).reshape(-1, 2)
     b = np.broadcast_to(np.asarray(p1, dtype=float).reshape(-1, 2), a.shape)
-    if len(footprints) == 0 or not region.active:
+    if len(footprints) == 0 or not region.active or len(a) == 0:
         return np.ones(len(a), dtype=bool)
     m = len(a)
     owner, _, bad = _both(footprints, region, a, b, np.full(m, float(t0)), np.full(m, float(t1)), spacing, time_step)

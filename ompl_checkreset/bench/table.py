@@ -42,6 +42,7 @@ METRICS: dict[str, type] = {
     "straight_line": float,
     "planning_time_s": float,
     "wall_time_s": float,
+    "cost": float,
     "scenario_name": str,
 }
 

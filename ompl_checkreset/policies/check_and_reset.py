@@ -69,7 +69,8 @@ class CheckResetConfig:
             (docs/concepts.md); the option is there to measure that.
         check_cost: what a check costs, in time units: an alternative that
             avoids the check (wait, slow down, detour) is taken when it loses
-            less time than this.
+            less time than this. ``None`` (the default): the scenario's cost
+            model, ``cost_per_check / cost_per_time`` (10 by default).
         kalman: the early warning: a constant-velocity Kalman filter per
             obstacle (``ompl_checkreset.kalman``), fed by the checks, predicts
             each obstacle's course; when a predicted course comes within
@@ -86,7 +87,7 @@ class CheckResetConfig:
     planning: str = "xy"
     space_time_horizon: float = 100.0
     variable_speed: bool = False
-    check_cost: float = 10.0
+    check_cost: float | None = None
     kalman: bool = False
     warning_horizon: float = 20.0
     warning_distance: float = 2.0
@@ -105,7 +106,7 @@ class CheckResetConfig:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
         if self.planning not in PLANNING_MODES:
             raise ConfigError("planning", f"must be one of {', '.join(PLANNING_MODES)}, got {self.planning!r}")
-        if not (0 <= self.check_cost < float("inf")):
+        if self.check_cost is not None and not (0 <= self.check_cost < float("inf")):
             raise ConfigError("check_cost", f"must be a finite number >= 0 time units, got {self.check_cost}")
         for name in ("warning_horizon", "warning_distance", "min_check_interval"):
             if not (0 <= getattr(self, name) < float("inf")):
@@ -160,6 +161,11 @@ class CheckAndReset:
         self._observed_at = -np.inf
         self._failures = 0
         self._retry_at = -np.inf
+        if config.check_cost is not None:
+            self._check_cost = config.check_cost
+        else:  # a check in time units, from the scenario's cost model
+            self._check_cost = (scenario.cost_per_check / scenario.cost_per_time if scenario.cost_per_time > 0
+                                else np.inf)
 
     # -- belief -------------------------------------------------------------
 
@@ -363,10 +369,10 @@ class CheckAndReset:
                     options["detour"] = (max(0.0, lost), knots, times, partial)
         if options:
             name, (cost, knots, times, partial) = min(options.items(), key=lambda kv: kv[1][0])
-            if cost < self.config.check_cost:
+            if cost < self._check_cost:
                 self._adopt(t, knots, times, partial)
                 self.stats.choices[name] = self.stats.choices.get(name, 0) + 1
-                log.debug("t=%g: %s instead of a check (costs %.3g < %.3g)", t, name, cost, self.config.check_cost)
+                log.debug("t=%g: %s instead of a check (costs %.3g < %.3g)", t, name, cost, self._check_cost)
                 return True
         self.stats.choices["check"] = self.stats.choices.get("check", 0) + 1
         return False
