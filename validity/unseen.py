@@ -177,7 +177,9 @@ class UnseenRegion:
             np.maximum(out[r0:r1, c0:c1], t + dist / v, out=out[r0:r1, c0:c1])
         return UnseenRegion(out, self.cells_per_unit, float(speed), float(base_radius), int(count))
 
-    def _lookup(self, points: NDArray) -> NDArray[np.float64]:
+    def arrival_at(self, points: ArrayLike) -> NDArray[np.float64]:
+        """(M,) the raster's arrival time at each point (the value of its sub-cell; the border clipped)."""
+        points = np.asarray(points, dtype=float).reshape(-1, 2)
         k = self.cells_per_unit
         rows, cols = self.arrival.shape
         c = np.clip(np.floor(points[:, 0] * k).astype(np.int64), 0, cols - 1)
@@ -190,7 +192,7 @@ class UnseenRegion:
         t = np.broadcast_to(np.asarray(times, dtype=float), (len(p),))
         if not self.active:
             return np.zeros(len(p), dtype=bool)
-        return t >= self._lookup(p)
+        return t >= self.arrival_at(p)
 
     def _pieces(self, p0: NDArray, p1: NDArray, t0: NDArray, t1: NDArray, spacing: float, time_step: float):
         """Split timed segments into pieces; returns (owner, start, unsafe, mid, half, end, still) per piece.
@@ -210,7 +212,7 @@ class UnseenRegion:
         j = np.arange(owner.size) - np.repeat(first, n)
         nn = n[owner].astype(float)
         mid = p0[owner] + ((j + 0.5) / nn)[:, None] * (p1 - p0)[owner]
-        arr = self._lookup(mid)
+        arr = self.arrival_at(mid)
         d = np.where(np.isfinite(dur), dur, 0.0)[owner]
         start = t0[owner] + j / nn * d
         end = start + d / nn
@@ -233,7 +235,7 @@ class UnseenRegion:
         k = np.asarray(knots, dtype=float).reshape(-1, 2)
         tt = np.asarray(times, dtype=float).reshape(-1)
         if len(k) == 1:
-            return float(max(tt[0], self._lookup(k)[0]))
+            return float(max(tt[0], self.arrival_at(k)[0]))
         _, start, unsafe, *_ = self._pieces(k[:-1], k[1:], tt[:-1], tt[1:], spacing, time_step)
         if not unsafe.any():
             return math.inf

@@ -492,7 +492,7 @@ class CheckAndReset:
         clear = self._known.clearance(cand[idx], t + sc.dt)
         if self._unseen is not None and self._unseen.active:
             # How far the unseen region is from reaching each end, in cells.
-            slack = (self._unseen._lookup(cand[idx]) - (t + sc.dt)) * max(self._unseen.speed, 1e-6)
+            slack = (self._unseen.arrival_at(cand[idx]) - (t + sc.dt)) * max(self._unseen.speed, 1e-6)
             clear = np.minimum(clear, slack)
         # Warn once per streak of such steps, not every step.
         report = log.debug if self._last_unsafe == t - sc.dt else log.warning

@@ -311,7 +311,7 @@ def test_region_covers_every_real_contact(seed, kind, sensing, v, k):
         t = times[later][owner]
         ok = region.covers(pts, t)
         assert ok.all(), (f"not covered: x={pts[~ok][:3]}, t={t[~ok][:3]}, arrival="
-                          f"{region._lookup(pts[~ok][:3])}, check at {times[j]}")
+                          f"{region.arrival_at(pts[~ok][:3])}, check at {times[j]}")
         # Between steps the obstacle moves linearly: instants off the grid too.
         tq = rng.uniform(times[j], T_END, 20)
         pts, owner = contact_points(rng, obstacle_at(times, pos, tq), rb, 6)
@@ -483,7 +483,7 @@ def test_region_covers_an_obstacle_racing_around_a_wall(seed, v, k, finite, flip
     assert not discs_hit_static(pos, r, blocked).any()
     pts, owner = contact_points(rng, pos, rb, 10)
     ok = region.covers(pts, times[owner])
-    assert ok.all(), (pts[~ok][:3], times[owner][~ok][:3], region._lookup(pts[~ok][:3]))
+    assert ok.all(), (pts[~ok][:3], times[owner][~ok][:3], region.arrival_at(pts[~ok][:3]))
     spacing, time_step = float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.05, 1.0))
     for _ in range(6):
         js = int(rng.integers(0, len(times)))
@@ -587,12 +587,12 @@ def test_first_conflict_time_and_segments_clear_vs_exact_arrival(seed, v, k, n_c
     pts, ts, seg = sample_path(knots, ktimes, ktimes[np.isfinite(ktimes)].max())
     A = exact_arrival(checks, pts, shape, k, v, rb)
     # The documented raster invariant: arrival[X] <= A(x) for every point x of X.
-    assert np.all(region._lookup(pts) <= A + 1e-6)
+    assert np.all(region.arrival_at(pts) <= A + 1e-6)
     bound = first_true(ts >= A, ts)
     # Waits and holds: at risk from the arrival of the sub-cell on, as covers says; a hold past the samples too.
     for i in range(len(knots) - 1):
         if np.array_equal(knots[i], knots[i + 1]):
-            a = region._lookup(knots[i:i + 1])[0]
+            a = region.arrival_at(knots[i:i + 1])[0]
             if a <= ktimes[i + 1] and a < math.inf:
                 at = max(ktimes[i], a)
                 assert region.covers(knots[i], at)[0]
