@@ -482,6 +482,7 @@ class CheckAndReset:
             safe &= self._unseen.segments_clear(here, cand, t, t + sc.dt)
         if self._lost is not None:
             safe &= segments_clear_unless_cleared(self._lost, self._cleared_last, here, cand, t, t + sc.dt)
+        if self._unseen is not None:
             safe[safe] = self._standable(cand[safe])
         if safe.any():
             idx = np.flatnonzero(safe)
