@@ -29,7 +29,7 @@ def _split_long(p0: NDArray, p1: NDArray, max_len: float) -> tuple[NDArray, NDAr
     return p0[owner] + f0 * d, p0[owner] + f1 * d, owner
 
 
-def _point_square_dist(px, py, cx, cy):
+def point_square_dist(px, py, cx, cy):
     """Distance from points to unit squares with lower-left corners (cx, cy)."""
     dx = np.maximum(np.maximum(cx - px, px - (cx + 1.0)), 0.0)
     dy = np.maximum(np.maximum(cy - py, py - (cy + 1.0)), 0.0)
@@ -101,7 +101,7 @@ def segments_hit_static(
             ax, ay, bx, by = pa[cand, 0], pa[cand, 1], pb[cand, 0], pb[cand, 1]
             fx, fy = cx[cand].astype(float), cy[cand].astype(float)
             if radius > 0:
-                d = np.minimum(_point_square_dist(ax, ay, fx, fy), _point_square_dist(bx, by, fx, fy))
+                d = np.minimum(point_square_dist(ax, ay, fx, fy), point_square_dist(bx, by, fx, fy))
                 for qx, qy in ((fx, fy), (fx + 1, fy), (fx, fy + 1), (fx + 1, fy + 1)):
                     d = np.minimum(d, _point_segment_dist(qx, qy, ax, ay, bx, by))
                 bad = d < radius

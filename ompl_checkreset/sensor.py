@@ -41,6 +41,15 @@ def cells_in_sight(origin: ArrayLike, cells: ArrayLike, blocked: NDArray[np.bool
     return ~segments_hit_static(o, c, 0.0, blocked)
 
 
+def walls_in_window(blocked: NDArray[np.bool_], origin_rc: tuple[int, int], shape_rc: tuple[int, int],
+                    cells_per_unit: int) -> NDArray[np.bool_]:
+    """The static map over a window of the sub-cell raster: ``True`` on sub-cells of blocked cells."""
+    k = int(cells_per_unit)
+    rows = np.arange(origin_rc[0], origin_rc[0] + shape_rc[0]) // k
+    cols = np.arange(origin_rc[1], origin_rc[1] + shape_rc[1]) // k
+    return blocked[np.ix_(rows, cols)]
+
+
 def cleared_subcells(
     robot_xy: ArrayLike,
     sensor_range: float,
@@ -79,7 +88,7 @@ def cleared_subcells(
     far = np.hypot(ys[:, None] - p[1], xs[None, :] - p[0]) + sub * math.sqrt(0.5)
     mask = far <= sensor_range
     rows, cols = np.arange(r0, r1) // k, np.arange(c0, c1) // k
-    wall = blocked[np.ix_(rows, cols)]
+    wall = walls_in_window(blocked, (r0, c0), mask.shape, k)
     if line_of_sight and blocked.any():
         # Map cells with an in-range free sub-cell, tested once each.
         cand = mask & ~wall

@@ -195,7 +195,7 @@ class UnseenRegion:
         return t >= self.arrival_at(p)
 
     def _pieces(self, p0: NDArray, p1: NDArray, t0: NDArray, t1: NDArray, spacing: float, time_step: float):
-        """Split timed segments into pieces; returns (owner, start, unsafe, mid, half, end, still) per piece.
+        """Split timed segments into pieces; returns (owner, start, unsafe, mid, half, end) per piece.
 
         A piece is safe when its midpoint's arrival exceeds the piece's last
         instant by the Lipschitz margin of its half-length.
@@ -221,7 +221,7 @@ class UnseenRegion:
         still = ~moving[owner]
         start = np.where(still, np.maximum(t0[owner], arr), start)
         unsafe = np.where(still, (arr <= t1[owner]) & (arr < np.inf), unsafe)
-        return owner, start, unsafe, mid, 0.5 * length[owner] / nn, np.where(still, t1[owner], end), still
+        return owner, start, unsafe, mid, 0.5 * length[owner] / nn, np.where(still, t1[owner], end)
 
     def first_conflict_time(self, knots: ArrayLike, times: ArrayLike, *, spacing: float = 0.25,
                             time_step: float = 0.25) -> float:
@@ -261,7 +261,7 @@ class UnseenRegion:
 
 def _both(footprints: Footprints, region: UnseenRegion, p0: NDArray, p1: NDArray, t0: NDArray, t1: NDArray,
           spacing: float, time_step: float):
-    owner, start, unsafe, mid, half, end, still = region._pieces(p0, p1, t0, t1, spacing, time_step)
+    owner, start, unsafe, mid, half, end = region._pieces(p0, p1, t0, t1, spacing, time_step)
     # A footprint could cover some point of the piece by its end (radii only grow).
     fin = np.isfinite(end)
     near = np.ones(len(mid), dtype=bool)  # an open-ended hold: any footprint gets there some day

@@ -26,12 +26,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.geometry import segments_hit_static, static_raster
+from ompl_checkreset.geometry import point_square_dist, segments_hit_static, static_raster
 from ompl_checkreset.path import position_at, time_parameterize
 from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.sensor import Sensor, cells_in_sight, cleared_subcells
+from ompl_checkreset.sensor import Sensor, cells_in_sight, cleared_subcells, walls_in_window
 from validity.footprints import Footprints, first_conflict, segment_hit_times
 from validity.raster import footprint_raster
 from validity.unseen import UnseenRegion, first_conflict_unless_cleared, segments_clear_unless_cleared
@@ -156,7 +156,6 @@ class CheckAndReset:
         self._conflict_time = -np.inf
         self._partial = False
         self._kf = None
-        self._radii = None
         self._last_unsafe = -np.inf
         self._observed_at = -np.inf
         self._failures = 0
@@ -200,7 +199,6 @@ class CheckAndReset:
 
             self._kf = ConstantVelocityKF(len(sensor))
             self._kf.update(obs.ids, obs.positions, obs.time)
-            self._radii = sensor.radii
 
     def _check(self, robot: NDArray, sensor: Sensor) -> None:
         obs = sensor.check(robot)
@@ -228,9 +226,7 @@ class CheckAndReset:
         )
         passable = None
         if sc.blocked.any() and sc.max_obstacle_radius > 0:
-            rows = np.arange(origin[0], origin[0] + cleared.shape[0]) // k
-            cols = np.arange(origin[1], origin[1] + cleared.shape[1]) // k
-            passable = ~sc.blocked[np.ix_(rows, cols)]
+            passable = ~walls_in_window(sc.blocked, origin, cleared.shape, k)
 
         def region(prior: UnseenRegion, who: NDArray[np.bool_]) -> UnseenRegion:
             n = int(who.sum())
@@ -265,15 +261,22 @@ class CheckAndReset:
         return not segments_hit_static(a, b, self.scenario.robot_radius, self.scenario.blocked)[0]
 
     def _raster(self, t: float, robot: NDArray, inflate: bool) -> NDArray[np.bool_]:
-        k = self.config.cells_per_unit
         grid = self._static.copy()
-        kw = dict(origin_xy=robot if inflate else None, robot_speed=self.scenario.robot_speed,
-                  horizon=self.config.horizon if inflate else 0.0, margin=0.5 * self.planner.resolution)
         # Lost and never-seen obstacles are left out: where they could be is
         # outside what the latest check cleared, unexplored space that plans
         # cross optimistically (their growing discs would close every corridor
         # of a maze); the conflict scan stops the robot before it meets them.
-        return footprint_raster(self._fresh, grid.shape, k, t, out=grid, **kw)
+        return footprint_raster(
+            self._fresh,
+            grid.shape,
+            self.config.cells_per_unit,
+            t,
+            origin_xy=robot if inflate else None,
+            robot_speed=self.scenario.robot_speed,
+            horizon=self.config.horizon if inflate else 0.0,
+            margin=0.5 * self.planner.resolution,
+            out=grid,
+        )
 
     def _adopt(self, t: float, knots: NDArray, times: NDArray, partial: bool) -> None:
         self._knots, self._times = knots, times
@@ -433,6 +436,8 @@ class CheckAndReset:
             return False  # the end of a plan that stops short of the goal: check and plan on from here
         if not self._conflict_time > t + self.scenario.dt + _EPS:
             return False
+        if self._stand_reach is None:
+            return True
         return self._standable(position_at(self._knots, self._times, t + self.scenario.dt)[None, :])[0]
 
     def _standable(self, points: NDArray) -> NDArray[np.bool_]:
@@ -457,10 +462,7 @@ class CheckAndReset:
             y0, y1 = max(0, int(p[1]) - span), min(h, int(p[1]) + span + 1)
             cy, cx = np.mgrid[y0:y1, x0:x1]
             cy, cx = cy.ravel(), cx.ravel()
-            # Distance from the point to each cell's square.
-            gx = np.maximum(np.maximum(cx - p[0], p[0] - (cx + 1.0)), 0.0)
-            gy = np.maximum(np.maximum(cy - p[1], p[1] - (cy + 1.0)), 0.0)
-            near = (np.hypot(gx, gy) <= reach) & ~sc.blocked[cy, cx]
+            near = (point_square_dist(p[0], p[1], cx, cy) <= reach) & ~sc.blocked[cy, cx]
             if near.any():
                 out[i] = bool(cells_in_sight(p, np.column_stack([cx[near], cy[near]]), sc.blocked).all())
         return out
@@ -493,7 +495,7 @@ class CheckAndReset:
         clear = self._known.clearance(cand[idx], t + sc.dt)
         if self._unseen is not None and self._unseen.active:
             # How far the unseen region is from reaching each end, in cells.
-            slack = (self._unseen.arrival_at(cand[idx]) - (t + sc.dt)) * max(self._unseen.speed, 1e-6)
+            slack = (self._unseen.arrival_at(cand[idx]) - (t + sc.dt)) / self._unseen.slope
             clear = np.minimum(clear, slack)
         # Warn once per streak of such steps, not every step.
         report = log.debug if self._last_unsafe == t - sc.dt else log.warning
@@ -545,7 +547,7 @@ class CheckAndReset:
         plan = np.array([position_at(self._knots, self._times, tt) for tt in times])  # (T, 2)
         pred = self._kf.predict(times)  # (T, N, 2)
         d = np.hypot(*(pred - plan[:, None, :]).transpose(2, 0, 1))
-        near = d < self._radii[None, :] + sc.robot_radius + self.config.warning_distance
+        near = d < self._sensor_radii[None, :] + sc.robot_radius + self.config.warning_distance
         return bool(near[:, self._kf.seen].any())
 
     def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
