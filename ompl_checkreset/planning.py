@@ -10,12 +10,21 @@ from the episode's stream, so a retry does not replay the same samples.
 Non-anytime planners stop at their first solution; anytime planners stop at
 an iteration count. The wall-clock budget is a safety net only: when it is
 what stopped a planner, the result is flagged ``hit_time_budget``.
+
+Objectives: by default OMPL's own (path length; nothing is installed, so a
+``"length"`` plan is the plan this bridge always made). ``objective =
+"clearance"`` installs :class:`ompl_checkreset.objectives.ClearanceObjective`
+(length plus a clearance penalty) and only planners whose search uses the
+objective accept it; OMPL's vertex reduction, which ignores the objective,
+is then replaced by one that keeps only shortcuts that do not raise the cost.
 """
 
 from __future__ import annotations
 
 import enum
 import logging
+import math
+import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +36,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.objectives import ClearanceObjective, reduce_vertices
 from validity.ompl_adapter import raster_validity_fn
 
 log = logging.getLogger(__name__)
@@ -44,6 +54,8 @@ class PlannerSpec:
             its results are not reproducible.
         crashes: known to crash the process in ompl 2.0.1; refused by ``run``.
         note: one line for ``ompl-checkreset planners``.
+        optimizing: its search uses the optimization objective (measured: the
+            others never call it, so ``objective="clearance"`` is refused for them).
     """
 
     name: str
@@ -51,6 +63,7 @@ class PlannerSpec:
     threaded: bool = False
     crashes: bool = False
     note: str = ""
+    optimizing: bool = False
 
 
 PLANNERS: dict[str, PlannerSpec] = {
@@ -61,15 +74,16 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("KPIECE1", note="projection-based exploration; long paths before simplification"),
         PlannerSpec("BKPIECE1", note="bidirectional KPIECE"),
         PlannerSpec("LBKPIECE1", note="lazy bidirectional KPIECE (OMPL's SimpleSetup default)"),
-        PlannerSpec("FMT", note="fast marching tree over a fixed sample set"),
-        PlannerSpec("BFMT", note="bidirectional FMT"),
-        PlannerSpec("RRTstar", anytime=True, note="asymptotically optimal RRT*"),
-        PlannerSpec("InformedRRTstar", anytime=True, note="RRT* with informed sampling"),
-        PlannerSpec("SORRTstar", anytime=True, note="sorted informed RRT*"),
-        PlannerSpec("BITstar", anytime=True, note="batch informed trees"),
-        PlannerSpec("PRM", anytime=True, threaded=True, note="probabilistic roadmap (threaded: not reproducible)"),
-        PlannerSpec("PRMstar", anytime=True, threaded=True, note="PRM* (threaded: not reproducible)"),
-        PlannerSpec("AORRTC", anytime=True, crashes=True,
+        PlannerSpec("FMT", optimizing=True, note="fast marching tree over a fixed sample set"),
+        PlannerSpec("BFMT", optimizing=True, note="bidirectional FMT"),
+        PlannerSpec("RRTstar", anytime=True, optimizing=True, note="asymptotically optimal RRT*"),
+        PlannerSpec("InformedRRTstar", anytime=True, optimizing=True, note="RRT* with informed sampling"),
+        PlannerSpec("SORRTstar", anytime=True, optimizing=True, note="sorted informed RRT*"),
+        PlannerSpec("BITstar", anytime=True, optimizing=True, note="batch informed trees"),
+        PlannerSpec("PRM", anytime=True, optimizing=True, threaded=True,
+                    note="probabilistic roadmap (threaded: not reproducible)"),
+        PlannerSpec("PRMstar", anytime=True, optimizing=True, threaded=True, note="PRM* (threaded: not reproducible)"),
+        PlannerSpec("AORRTC", anytime=True, optimizing=True, crashes=True,
                     note="segfaults or spins forever on the 500 x 500 world, and on re-solve, in ompl 2.0.1"),
     )
 }
@@ -83,6 +97,22 @@ SIMPLIFIERS: dict[str, tuple[str, ...]] = {
     "max": ("simplifyMax",),
     "none": (),
 }
+
+
+# Values of PlannerConfig.objective.
+OBJECTIVES = ("length", "clearance")
+# Values of PlannerConfig.simplify allowed with objective "clearance".
+CLEARANCE_SIMPLIFIERS = ("reduce", "none")
+
+
+def clearance_planners() -> list[str]:
+    """Registry names that accept ``objective="clearance"``: optimizing, not threaded, not crashing."""
+    return [s.name for s in PLANNERS.values() if s.optimizing and not s.threaded and not s.crashes]
+
+
+def _real(x: object) -> bool:
+    """A finite real number (numpy scalars too), not a bool."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
 
 
 def planner_spec(name: str) -> PlannerSpec:
@@ -104,8 +134,25 @@ class PlannerConfig:
             net (a run it stops is not reproducible; a warning is logged):
             the iteration count is what ends a solve normally.
         resolution: motion-checking step, cells.
-        simplify: ``"reduce"`` (OMPL's reduceVertices), ``"max"`` (simplifyMax,
-            slower, shorter) or ``"none"``.
+        simplify: ``"reduce"`` (OMPL's reduceVertices), ``"partial"``
+            (reduceVertices, partialShortcutPath, reduceVertices), ``"max"``
+            (simplifyMax, slower, shorter) or ``"none"``. With the clearance
+            objective only ``"reduce"`` (a cost-aware vertex reduction, see
+            :func:`ompl_checkreset.objectives.reduce_vertices`) and ``"none"``:
+            OMPL's shortcutting ignores the objective and cuts back toward the
+            footprints.
+        objective: ``"length"`` (OMPL's default, path length) or
+            ``"clearance"`` (path length plus ``clearance_weight`` times the
+            integral of ``max(0, 1 - clearance / clearance_scale)`` along the
+            path, clearance from the planning raster's blocked sub-cells; see
+            :mod:`ompl_checkreset.objectives`). ``"clearance"`` needs a planner
+            that optimizes and is not threaded: FMT, BFMT, RRTstar,
+            InformedRRTstar, SORRTstar, BITstar (the others never consult
+            the objective; PRM and PRMstar deadlock on a Python objective).
+        clearance_weight: extra cost per cell of path at zero clearance, in
+            cells of length (>= 0); used by ``"clearance"`` only.
+        clearance_scale: clearance, cells, from which on the penalty is zero
+            (> 0); used by ``"clearance"`` only.
     """
 
     planner: str = DEFAULT_PLANNER
@@ -113,6 +160,9 @@ class PlannerConfig:
     budget_s: float = 10.0
     resolution: float = 0.25
     simplify: str = "reduce"
+    objective: str = "length"
+    clearance_weight: float = 1.0
+    clearance_scale: float = 20.0
 
     def __post_init__(self) -> None:
         planner_spec(self.planner)
@@ -124,6 +174,22 @@ class PlannerConfig:
             raise ConfigError("resolution", f"must be > 0 cells, got {self.resolution}")
         if self.simplify not in SIMPLIFIERS:
             raise ConfigError("simplify", f"must be one of {', '.join(SIMPLIFIERS)}, got {self.simplify!r}")
+        if self.objective not in OBJECTIVES:
+            raise ConfigError("objective", f"must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+        if not (_real(self.clearance_weight) and self.clearance_weight >= 0):
+            raise ConfigError("clearance_weight", f"must be a finite number >= 0, got {self.clearance_weight!r}")
+        if not (_real(self.clearance_scale) and self.clearance_scale > 0):
+            raise ConfigError("clearance_scale", f"must be a finite number > 0 cells, got {self.clearance_scale!r}")
+        if self.objective == "clearance":
+            spec = PLANNERS[self.planner]
+            if not spec.optimizing or spec.threaded or spec.crashes:
+                raise ConfigError("objective", f"'clearance' needs a planner that optimizes: one of "
+                                  f"{', '.join(clearance_planners())}; {self.planner} "
+                                  + ("deadlocks on a Python objective (threaded)" if spec.threaded else
+                                     "crashes in ompl 2.0.1" if spec.crashes else "ignores the objective"))
+            if self.simplify not in CLEARANCE_SIMPLIFIERS:
+                raise ConfigError("simplify", f"must be one of {', '.join(CLEARANCE_SIMPLIFIERS)} with objective "
+                                  f"'clearance' (OMPL's shortcutting ignores the objective), got {self.simplify!r}")
 
 
 class PlanStatus(enum.Enum):
@@ -303,6 +369,12 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     g = space.allocState()
     g[0], g[1] = float(g_attach[0]), float(g_attach[1])
     ss.setStartAndGoalStates(s, g, max(1e-6, min(problem.goal_tolerance, 0.5)))
+    objective = None
+    if config.objective == "clearance":
+        # Referenced until the end of this call: OMPL calls it during solve and simplification.
+        objective = ClearanceObjective(si, problem.blocked, problem.cells_per_unit, config.clearance_weight,
+                                       config.clearance_scale)
+        ss.setOptimizationObjective(objective)
 
     budget = Budget(spec, config)
     count = budget.count
@@ -317,12 +389,24 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
         status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
         return PlanResult(status, empty, time.perf_counter() - t_begin, count[0], hit_budget)
     path = og.PathGeometric(ss.getSolutionPath())
-    if SIMPLIFIERS[config.simplify]:
+    if SIMPLIFIERS[config.simplify] and objective is None:
         ps = og.PathSimplifier(si)
         for call in SIMPLIFIERS[config.simplify]:
             getattr(ps, call)(path)
     # Copy the floats out now: OMPL's states die with the setup.
     pts = np.array([[path.getState(i)[0], path.getState(i)[1]] for i in range(path.getStateCount())])
+    if objective is not None and config.simplify != "none":
+        # OMPL's reduceVertices takes any valid shortcut, straight back toward
+        # the footprints the objective kept clear of: keep only those that do
+        # not raise the objective's cost.
+        a, b = space.allocState(), space.allocState()
+
+        def motion_ok(p: NDArray, q: NDArray) -> bool:
+            a[0], a[1] = float(p[0]), float(p[1])
+            b[0], b[1] = float(q[0]), float(q[1])
+            return bool(si.checkMotion(a, b))
+
+        pts = reduce_vertices(pts, objective.cost.segment_cost, motion_ok)
     # Join the exact start and goal by the attach segments (checked exactly);
     # a plan that cannot be joined to the goal is not a plan.
     pieces = [pts]
