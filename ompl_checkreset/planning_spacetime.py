@@ -15,10 +15,14 @@ checks at its end and plans again.
 
 Same determinism as ``planning.py``: ``ou.RNG.setSeed`` before any OMPL
 object, iteration-count termination, the wall clock only as a safety net.
+
+``PlannerConfig.objective`` is not applied here (space-time plans minimise
+nothing; a warning is logged once): only the loop's xy fallback plans use it.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -32,8 +36,11 @@ from ompl import util as ou
 from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec
 from validity.spacetime import TimedValidity
 
+log = logging.getLogger(__name__)
+
 # Planners whose space-time use was tried from Python (others may work; they are allowed).
 SPACE_TIME_TESTED = ("RRT", "RRTConnect")
+_warned_objective: set[str] = set()
 
 
 @dataclass(frozen=True)
@@ -89,6 +96,9 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     t_begin = time.perf_counter()
     empty = TimedPlan(PlanStatus.FAILED, np.empty((0, 2)), np.empty(0), 0.0)
     spec = planner_spec(config.planner)
+    if config.objective != "length" and config.objective not in _warned_objective:
+        _warned_objective.add(config.objective)
+        log.warning("objective %r is not applied to space-time plans (only to the xy fallback's)", config.objective)
     v = problem.validity
     start = np.asarray(problem.start, dtype=float)
     goal = np.asarray(problem.goal, dtype=float)
