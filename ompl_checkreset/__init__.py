@@ -13,6 +13,7 @@ import logging
 from ompl_checkreset import scenario as presets
 from ompl_checkreset.episode import EpisodeResult, Outcome, run_episode
 from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.fleet import FleetResult, run_alone, run_fleet
 from ompl_checkreset.planning import PLANNERS, PlannerConfig
 from ompl_checkreset.policies import POLICIES, CheckResetConfig
 from ompl_checkreset.scenario import PRESETS, Scenario, load_scenario, preset
@@ -36,6 +37,7 @@ __all__ = [
     "CheckResetConfig",
     "ConfigError",
     "EpisodeResult",
+    "FleetResult",
     "Outcome",
     "PlannerConfig",
     "Scenario",
@@ -43,6 +45,8 @@ __all__ = [
     "load_scenario",
     "preset",
     "presets",
+    "run_alone",
     "run_episode",
+    "run_fleet",
     "write_rrd",
 ]

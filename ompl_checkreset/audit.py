@@ -70,3 +70,37 @@ def count_collisions(
             bad_steps.append(k)
         prev = now
     return events, np.asarray(bad_steps, dtype=np.int64)
+
+
+def count_robot_contacts(paths: NDArray, radii: NDArray) -> tuple[int, NDArray[np.int64]]:
+    """Audit a fleet: (contact onsets between two robots, (K,) onsets each robot took part in).
+
+    ``paths``: (K, T+1, 2) every robot's centre at every instant (a robot
+    that has arrived holds); ``radii``: (K,). Contact as for obstacles:
+    distance strictly below the sum of radii at some instant of a step; an
+    onset is a pair's contact during step k that was not there during step k-1.
+    """
+    paths = np.asarray(paths, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    k_robots = paths.shape[0]
+    per = np.zeros(k_robots, dtype=np.int64)
+    if k_robots < 2:
+        return 0, per
+    iu = np.triu_indices(k_robots, 1)
+    reach = (radii[:, None] + radii[None, :])[iu]
+    prev = np.zeros(len(iu[0]), dtype=bool)
+    events = 0
+    for k in range(paths.shape[1] - 1):
+        p0, p1 = paths[:, k], paths[:, k + 1]
+        d0 = (p0[:, None, :] - p0[None, :, :])[iu]
+        dd = ((p1 - p0)[:, None, :] - (p1 - p0)[None, :, :])[iu]
+        ll = np.sum(dd * dd, axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.clip(np.where(ll > 0, -np.sum(d0 * dd, axis=1) / ll, 0.0), 0.0, 1.0)
+        now = np.hypot(*(d0 + s[:, None] * dd).T) < reach
+        onset = now & ~prev
+        events += int(onset.sum())
+        np.add.at(per, iu[0][onset], 1)
+        np.add.at(per, iu[1][onset], 1)
+        prev = now
+    return events, per

@@ -85,6 +85,13 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
     run.add_argument("--rrd", metavar="FILE", help="write a Rerun recording (open with `rerun FILE`)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.add_argument("--robots", type=int, metavar="K",
+                     help="a fleet of K check-and-reset robots whose paths cross (or the scenario's [[robots]])")
+    run.add_argument("--no-share", action="store_true", help="fleet: robots do not share their checks")
+    run.add_argument("--comm-range", type=float, metavar="R",
+                     help="fleet: a shared check reaches robots within R cells (default: unlimited)")
+    run.add_argument("--no-baseline", action="store_true",
+                     help="fleet: skip the second run without sharing that measures the checks sharing saved")
 
     rp = sub.add_parser("replay", help="turn a trace file (.npz) into a Rerun recording")
     rp.add_argument("trace", help="trace file written by `run --trace`")
@@ -232,6 +239,57 @@ def _policy_config(args: argparse.Namespace):
     return CheckResetConfig(**{k: v for k, v in knobs.items() if v is not None})
 
 
+def _print_fleet(summary: dict) -> None:
+    s = summary
+    first = s["per_robot"][0]
+    print(f"scenario {first['scenario']}  seed {first['seed']}  fleet of {s['robots']}  planner {first['planner']}  "
+          f"sharing {'on' if s['share'] else 'off'} (range {s['comm_range']})")
+    for i, r in enumerate(s["per_robot"]):
+        print(f"  robot {i}: {r['outcome']:10s} after {r['steps']:5d} steps  checks {r['checks']:3d}  "
+              f"collisions {r['collisions']} with obstacles, {r['robot_collisions']} with robots  "
+              f"path {r['path_length']:.1f}")
+    span = "-" if s["makespan"] is None else f"{s['makespan']:g}"
+    total = "-" if s["sum_of_arrival_times"] is None else f"{s['sum_of_arrival_times']:g}"
+    print(f"  fleet: {'all reached' if s['reached_goal'] else 'NOT all reached'}  checks {s['checks']}  "
+          f"collisions {s['collisions']} with obstacles, {s['robot_collisions']} between robots  "
+          f"makespan {span}  sum of arrival times {total}  cost {s['cost']:.1f}")
+    if "checks_saved_by_sharing" in s:
+        print(f"  sharing saved {s['checks_saved_by_sharing']} checks "
+              f"({s['checks_without_sharing']} without sharing, same robots and seed)")
+    print(f"  wall time {s['wall_time_s']:.3f} s ({1000 * s['wall_time_per_step_s']:.2f} ms per step)")
+
+
+def _cmd_fleet(args: argparse.Namespace, sc: Scenario, pconf, cconf) -> int:
+    from pathlib import Path
+
+    from ompl_checkreset.fleet import fleet_of, run_fleet, with_sharing_baseline
+
+    if args.policy != "check-and-reset":
+        raise ConfigError("policy", f"a fleet runs check-and-reset only, got {args.policy!r}")
+    comm = math.inf if args.comm_range is None else args.comm_range
+    quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
+    size = len(fleet_of(sc, args.robots))
+    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}-fleet", robots=size) as rec:
+        result = run_fleet(sc, pconf, robots=args.robots, share=not args.no_share, comm_range=comm,
+                           policy_config=cconf, recording=rec)
+        if not args.no_share and not args.no_baseline and len(result.robots) > 1:
+            result = with_sharing_baseline(result, sc, pconf, policy_config=cconf)
+    if args.trace:
+        base = Path(args.trace)
+        for i, r in enumerate(result.robots):
+            target = base.with_name(f"{base.stem}.robot{i}{base.suffix or '.npz'}")
+            try:
+                r.trace.save(target)
+            except OSError as e:
+                raise ConfigError("trace", f"cannot write {str(target)!r}: {e.strerror or e}") from None
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_fleet(summary)
+    return 0
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.planning import PlannerConfig, set_ompl_verbosity
@@ -240,6 +298,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
     set_ompl_verbosity(args.verbose)
     sc = _scenario(args)
+    fleet = args.robots is not None or sc.robots is not None
+    if not fleet:
+        for flag, given in (("no_share", args.no_share), ("comm_range", args.comm_range is not None),
+                            ("no_baseline", args.no_baseline)):
+            if given:
+                raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
+    if fleet:
+        return _cmd_fleet(args, sc, PlannerConfig(planner=args.planner), _policy_config(args))
     pconf = PlannerConfig(planner=args.planner)
     cconf = _policy_config(args)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
@@ -259,7 +325,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 @contextlib.contextmanager
-def _recording(path: str | None, recording_id: str, prefixes: Sequence[str] = ("",)) -> Iterator[object]:
+def _recording(path: str | None, recording_id: str, prefixes: Sequence[str] = ("",),
+               robots: int = 0) -> Iterator[object]:
     """A Rerun recording stream writing to ``path`` (``None`` when no path is given)."""
     if path is None:
         yield None
@@ -270,7 +337,7 @@ def _recording(path: str | None, recording_id: str, prefixes: Sequence[str] = ("
     if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
         raise ConfigError("rrd", f"cannot write {path!r}: {parent!r} is not a writable folder")
     try:
-        rec = open_recording(path, recording_id, episode_blueprint(prefixes))
+        rec = open_recording(path, recording_id, episode_blueprint(prefixes, robots))
     except Exception as e:  # rerun raises its own error types for unwritable paths
         raise ConfigError("rrd", f"cannot write {path!r}: {e}") from None
     with rec:

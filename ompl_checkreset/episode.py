@@ -240,10 +240,17 @@ def run_episode(
             record_trace(trace, recording, prefix=recording_prefix, planning_times_s=pol.stats.planning_times_s,
                          planning_steps=pol.stats.planning_steps, label=f"{pconf.planner} seed {scenario.seed}")
 
+    return episode_result(scenario, pconf, pol, world.radii, trace, outcome, time.perf_counter() - wall0)
+
+
+def episode_result(scenario: Scenario, pconf: PlannerConfig, pol, radii: np.ndarray, trace: Trace,
+                   outcome: Outcome, wall_time_s: float) -> EpisodeResult:
+    """The metrics of one robot's episode from its policy's counters and its trace (audited here)."""
     stats = pol.stats
     robot_arr, obstacle_arr = trace.robot, trace.obstacles
+    dt = scenario.dt
     # The audit: continuous time, on the straight segments between steps.
-    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, world.radii,
+    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, radii,
                                              scenario.blocked)
     if collisions:
         log.warning("%d collision(s); contact during steps %s", collisions, bad_steps.tolist()[:20])
@@ -265,7 +272,7 @@ def run_episode(
         path_length=polyline_length(robot_arr),
         straight_line=scenario.straight_line,
         planning_time_s=float(sum(stats.planning_times_s)),
-        wall_time_s=time.perf_counter() - wall0,
+        wall_time_s=wall_time_s,
         cost=scenario.episode_cost(stats.checks, steps * dt, polyline_length(robot_arr), collisions),
         planner=pconf.planner,
         policy=pol.name,

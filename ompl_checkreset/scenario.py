@@ -71,6 +71,10 @@ class Scenario:
             the world's stream) instead of ``obstacle_radius`` / ``obstacle_speed``.
         obstacle_radii, obstacle_speeds: optional lists, one value per
             obstacle (take precedence over the ranges).
+        robots: optional fleet, a list of ``(start, goal)`` pairs, one per
+            robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
+            ``None``: one robot from ``start`` to ``goal``. Every robot has
+            ``robot_radius`` and ``robot_speed`` (``ompl_checkreset.fleet``).
     """
 
     name: str = "custom"
@@ -102,6 +106,7 @@ class Scenario:
     obstacle_speed_range: tuple[float, float] | None = None
     obstacle_radii: tuple[float, ...] | None = None
     obstacle_speeds: tuple[float, ...] | None = None
+    robots: tuple[tuple[tuple[float, float], tuple[float, float]], ...] | None = None
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
@@ -201,11 +206,57 @@ class Scenario:
                 if not all(math.isfinite(x) and x >= 0 for x in vals):
                     raise ConfigError(name, f"values must be finite and >= 0, got {v!r}")
                 fix(name, vals)
+        if self.robots is not None:
+            fix("robots", self._check_robots(self.robots))
         if self.obstacle_count > self.width * self.height:
             raise ConfigError(
                 "obstacle_count",
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
+
+    def _check_robots(self, robots: Any) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
+        """Validate the fleet: starts and goals inside the map and free, apart enough from each other."""
+        try:
+            items = list(robots)
+        except TypeError:
+            raise ConfigError("robots", f"must be a list of {{start, goal}} pairs, got {robots!r}") from None
+        if not items:
+            raise ConfigError("robots", "must list at least one robot (or be left out)")
+        out = []
+        r = self.robot_radius
+        for i, item in enumerate(items):
+            if isinstance(item, dict):
+                extra = set(item) - {"start", "goal"}
+                if extra or "start" not in item or "goal" not in item:
+                    raise ConfigError("robots", f"robot {i} must have exactly the keys start and goal, got {item!r}")
+                pair = (item["start"], item["goal"])
+            else:
+                try:
+                    pair = tuple(item)
+                except TypeError:
+                    pair = ()
+                if len(pair) != 2:
+                    raise ConfigError("robots", f"robot {i} must be a (start, goal) pair, got {item!r}")
+            pts = tuple(as_point(f"robots[{i}].{w}", p) for w, p in zip(("start", "goal"), pair, strict=True))
+            for w, p in zip(("start", "goal"), pts, strict=True):
+                if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
+                    raise ConfigError(f"robots[{i}].{w}", f"must keep the robot (radius {r:g}) inside the map, "
+                                      f"got ({p[0]:g}, {p[1]:g})")
+                if discs_hit_static([p], r, self.blocked)[0]:
+                    raise ConfigError(f"robots[{i}].{w}",
+                                      f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+            out.append(pts)
+        # Robots must not start in contact, and a robot parked at its goal must leave
+        # every other goal reachable: goals at least two radii plus two tolerances apart.
+        need = {"start": 2 * r, "goal": 2 * r + 2 * self.goal_tolerance}
+        for w, j in (("start", 0), ("goal", 1)):
+            for a in range(len(out)):
+                for b in range(a):
+                    d = math.dist(out[a][j], out[b][j])
+                    if d <= need[w]:
+                        raise ConfigError("robots", f"robots {b} and {a} have {w}s {d:g} cells apart; "
+                                          f"they must be more than {need[w]:g} apart")
+        return tuple(out)
 
     @functools.cached_property
     def blocked(self) -> NDArray[np.bool_]:
@@ -299,6 +350,8 @@ class Scenario:
         for name in ("obstacle_radius_range", "obstacle_speed_range", "obstacle_radii", "obstacle_speeds"):
             if d[name] is not None:
                 d[name] = list(d[name])
+        if self.robots is not None:
+            d["robots"] = [{"start": list(a), "goal": list(b)} for a, b in self.robots]
         if self.static_map is not None:
             d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
         return d

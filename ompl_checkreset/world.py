@@ -21,7 +21,7 @@ _DIRECTIONS[5:] /= np.sqrt(2.0)
 
 
 def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float | None = None) -> NDArray[np.float64]:
-    """(N, 2) initial obstacle centres: uniform over free space, clear of start and goal.
+    """(N, 2) initial obstacle centres: uniform over free space, clear of every start and goal.
 
     Raises :class:`ConfigError` (field ``obstacle_count``) if the free space
     cannot hold them after many tries.
@@ -30,6 +30,8 @@ def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float 
     # With radii that differ, every obstacle is placed as if it had the largest (conservative).
     r = scenario.obstacle_radius if radius is None else radius
     keep_out = scenario.robot_radius + r + scenario.spawn_clearance
+    # Clear of every robot's start and goal (a fleet's too; repeats change nothing).
+    anchors = [scenario.start, scenario.goal] + [p for pair in scenario.robots or () for p in pair]
     out = np.empty((0, 2))
     for _ in range(200):
         if len(out) >= n:
@@ -40,14 +42,15 @@ def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float 
             rng.uniform(r, scenario.height - r, m),
         ])
         ok = ~discs_hit_static(cand, r, scenario.blocked)
-        for anchor in (scenario.start, scenario.goal):
+        for anchor in anchors:
             ok &= np.hypot(*(cand - np.asarray(anchor)).T) >= keep_out
         out = np.vstack([out, cand[ok]])
     if len(out) < n:
         raise ConfigError(
             "obstacle_count",
             f"cannot place {n} obstacles of radius {r:g} in the free space at least "
-            f"{scenario.spawn_clearance:g} cells clear of start and goal; use fewer or a smaller spawn_clearance",
+            f"{scenario.spawn_clearance:g} cells clear of every start and goal; use fewer or a smaller "
+            "spawn_clearance",
         )
     return out[:n].copy()
 

@@ -27,13 +27,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.geometry import point_square_dist, segments_hit_static, static_raster
-from ompl_checkreset.path import position_at, time_parameterize
+from ompl_checkreset.path import polyline_length, position_at, time_parameterize
 from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.sensor import Sensor, cells_in_sight, cleared_subcells, walls_in_window
+from ompl_checkreset.sensor import Observation, Sensor, cells_in_sight, cleared_subcells, walls_in_window
 from validity.footprints import Footprints, first_conflict, segment_hit_times
 from validity.raster import footprint_raster
+from validity.trajectories import first_contact
 from validity.unseen import UnseenRegion, first_conflict_unless_cleared, segments_clear_unless_cleared
 
 log = logging.getLogger(__name__)
@@ -41,6 +42,32 @@ log = logging.getLogger(__name__)
 _EPS = 1e-9
 
 PLANNING_MODES = ("xy", "space-time")
+
+# Robots keep this much more than the sum of their radii apart (rounding, not physics).
+PEER_MARGIN = 1e-6
+# Plans avoid other robots' current positions only within this many cells (farther ones move on).
+PEER_MARK_DISTANCE = 10.0
+# A plan made around other robots is revisited this many steps later (they have moved by then).
+PEER_REVISIT_STEPS = 10
+
+
+@dataclass(frozen=True)
+class PeerPath:
+    """Another robot of a fleet, as the policy sees it: its announced timed path.
+
+    Attributes:
+        knots, times: the timed path it announced (it holds at the last knot after the last time).
+        radius: its radius, cells.
+        yield_to: whether this robot gives way to it over the whole future
+            (a robot of higher priority, or one that has stopped moving). Any
+            other robot is only kept clear of over the next step; it gives way
+            itself.
+    """
+
+    knots: NDArray[np.float64]
+    times: NDArray[np.float64]
+    radius: float
+    yield_to: bool
 
 
 @dataclass(frozen=True)
@@ -78,6 +105,9 @@ class CheckResetConfig:
             next ``warning_horizon`` time units, the robot checks now, at
             most once per ``min_check_interval`` time units. It only adds
             checks: the footprint rule is applied unchanged.
+        max_yield_wait: in a fleet, how many steps a robot may delay its
+            plan to let a robot it gives way to pass, before it replans
+            around it (``ompl_checkreset.fleet``).
     """
 
     horizon: float = 0.0
@@ -92,6 +122,7 @@ class CheckResetConfig:
     warning_horizon: float = 20.0
     warning_distance: float = 2.0
     min_check_interval: float = 5.0
+    max_yield_wait: int = 8
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -102,6 +133,8 @@ class CheckResetConfig:
             raise ConfigError("cells_per_unit", f"must be >= 1, got {self.cells_per_unit}")
         if self.fallback_directions < 4:
             raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
+        if self.max_yield_wait < 0:
+            raise ConfigError("max_yield_wait", f"must be >= 0 steps, got {self.max_yield_wait}")
         if self.max_retry_steps < 1:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
         if self.planning not in PLANNING_MODES:
@@ -151,6 +184,11 @@ class CheckAndReset:
         self._cleared_last: UnseenRegion | None = None
         self._unseen: UnseenRegion | None = None  # where the never-seen ones could be (limited sensors)
         self._stand_reach: float | None = None  # with line of sight: how near a hidden cell may be
+        self._fresh_mask = np.zeros(0, dtype=bool)  # the obstacles in ``_fresh``
+        # In a fleet: the other robots' announced paths, set by the fleet before each step.
+        self.peers: list[PeerPath] | None = None
+        self._marked_peers = 0  # other robots marked where they are in the latest planning raster
+        self._revisit_at = np.inf  # when to look for a shorter plan than one made around other robots
         self._knots: NDArray | None = None
         self._times: NDArray | None = None
         self._conflict_time = -np.inf
@@ -210,40 +248,71 @@ class CheckAndReset:
         if self._kf is not None:
             self._kf.update(obs.ids, obs.positions, obs.time)
 
-    def _fold_in(self, ids: NDArray, robot: NDArray, t: float, sensor: Sensor) -> None:
-        """After an observation: which obstacles are known, and what it says about the others."""
+    def _fold_in(self, ids: NDArray, robot: NDArray, t: float, sensor: Sensor, own: bool = True) -> None:
+        """After an observation from ``robot`` (this robot's own check, or with ``own=False`` one another
+        robot shared): which obstacles are known, and what it says about the others."""
         self._seen[ids] = True
         self._known = self._belief if self._seen.all() else self._belief.take(np.flatnonzero(self._seen))
-        self._fresh, self._lost, self._cleared_last = self._known, None, None
+        if own or len(self._fresh_mask) != len(self._seen):
+            self._fresh_mask = np.zeros(len(self._seen), dtype=bool)
+        self._fresh_mask[ids] = True
+        if own:
+            self._lost, self._cleared_last = None, None
         if self._unseen is None:
+            self._fresh = self._known
             return
         sc = self.scenario
         k = self.config.cells_per_unit
-        origin, cleared = cleared_subcells(
-            robot, sensor.sensor_range, sc.blocked, k, line_of_sight=sensor.line_of_sight,
-            # The world moves every obstacle as a disc of the largest radius clear of the map.
-            walls_clear=sc.max_obstacle_radius > 0,
-        )
-        passable = None
-        if sc.blocked.any() and sc.max_obstacle_radius > 0:
-            passable = ~walls_in_window(sc.blocked, origin, cleared.shape, k)
+        # What the observation proves about the obstacles it missed: only needed for the never-seen
+        # ones and, after an own check, for the lost ones (a shared check does not demote any).
+        lost = self._seen & ~self._fresh_mask
+        if self._unseen.active or (own and lost.any()):
+            origin, cleared = cleared_subcells(
+                robot, sensor.sensor_range, sc.blocked, k, line_of_sight=sensor.line_of_sight,
+                # The world moves every obstacle as a disc of the largest radius clear of the map.
+                walls_clear=sc.max_obstacle_radius > 0,
+            )
+            passable = None
+            if sc.blocked.any() and sc.max_obstacle_radius > 0:
+                passable = ~walls_in_window(sc.blocked, origin, cleared.shape, k)
 
-        def region(prior: UnseenRegion, who: NDArray[np.bool_]) -> UnseenRegion:
-            n = int(who.sum())
-            speed = float(self._sensor_speeds[who].max()) if n else 0.0
-            radius = float(self._sensor_radii[who].max()) + sc.robot_radius if n else 0.0
-            return prior.observe(t, cleared, origin, count=n, speed=speed, base_radius=radius, passable=passable)
+            def region(prior: UnseenRegion, who: NDArray[np.bool_]) -> UnseenRegion:
+                n = int(who.sum())
+                speed = float(self._sensor_speeds[who].max()) if n else 0.0
+                radius = float(self._sensor_radii[who].max()) + sc.robot_radius if n else 0.0
+                return prior.observe(t, cleared, origin, count=n, speed=speed, base_radius=radius,
+                                     passable=passable)
 
-        if self._unseen.active:
-            self._unseen = region(self._unseen, ~self._seen)
-        now = np.zeros(len(self._seen), dtype=bool)
-        now[ids] = True
-        lost = self._seen & ~now
+            if self._unseen.active:
+                self._unseen = region(self._unseen, ~self._seen)
+            if own and lost.any():
+                blank = UnseenRegion.everywhere(self._unseen.arrival.shape, k, 0.0, 0.0, int(lost.sum()))
+                self._cleared_last = region(blank, lost)
         if lost.any():
-            self._fresh = self._belief.take(np.flatnonzero(now))
+            # Lost: seen before, missed by the own latest check and by every shared check since (each of
+            # them outside ``_cleared_last``; a subset of the obstacles that region was made for).
+            self._fresh = self._belief.take(np.flatnonzero(self._fresh_mask))
             self._lost = self._belief.take(np.flatnonzero(lost))
-            blank = UnseenRegion.everywhere(self._unseen.arrival.shape, k, 0.0, 0.0, int(lost.sum()))
-            self._cleared_last = region(blank, lost)
+        else:
+            self._fresh, self._lost = self._known, None
+
+    def receive(self, obs: Observation, origin: NDArray, sensor: Sensor) -> None:
+        """A check another robot of the fleet took at ``origin`` (sharing, ``ompl_checkreset.fleet``).
+
+        It resets the footprints of the obstacles it saw, exactly like an
+        own check, and what it missed shrinks the never-seen region. It is
+        not counted as a check. With an unlimited sensor it tells everything
+        an own check at this instant would, so none is taken now.
+        """
+        if self._belief is None or not len(obs.ids):
+            return
+        self._belief = self._belief.reset(obs.ids, obs.positions, obs.time)
+        self._fold_in(obs.ids, np.asarray(origin, dtype=float), obs.time, sensor, own=False)
+        if not sensor.limited:
+            self._observed_at = max(self._observed_at, obs.time)
+        if self._kf is not None:
+            self._kf.update(obs.ids, obs.positions, obs.time)
+        self._update_conflict()
 
     def _path_conflict(self, knots: NDArray, times: NDArray) -> float:
         """First time any footprint or unseen obstacle could meet a timed path (``inf``: never)."""
@@ -262,6 +331,7 @@ class CheckAndReset:
 
     def _raster(self, t: float, robot: NDArray, inflate: bool) -> NDArray[np.bool_]:
         grid = self._static.copy()
+        self._marked_peers = self._peer_raster(t, robot, grid) if self.peers else 0
         # Lost and never-seen obstacles are left out: where they could be is
         # outside what the latest check cleared, unexplored space that plans
         # cross optimistically (their growing discs would close every corridor
@@ -277,6 +347,110 @@ class CheckAndReset:
             margin=0.5 * self.planner.resolution,
             out=grid,
         )
+
+    def _peer_raster(self, t: float, robot: NDArray, grid: NDArray[np.bool_]) -> int:
+        """Mark the other robots near this one where they are now, and where those this robot gives way
+        to will stop; returns how many robots were marked where they are now (they will move on).
+
+        A heuristic for the planner only (robots move): the exact timed test
+        is :meth:`_peer_conflict`. A disc this robot already stands in is
+        left out, or the plan could not start.
+        """
+        r = self.scenario.robot_radius
+        centers, radii = [], []
+        moving = 0
+        for peer in self.peers:
+            here = position_at(peer.knots, peer.times, t)
+            # A robot far away will have moved on by the time this one gets there.
+            spots = [here] if np.hypot(*(here - robot)) <= PEER_MARK_DISTANCE else []
+            moving += len(spots)
+            if peer.yield_to:
+                spots.append(peer.knots[-1])  # where it stops: a lasting obstacle
+            for c in spots:
+                if np.hypot(*(c - robot)) > r + peer.radius + 0.5 * self.planner.resolution + 1.0:
+                    centers.append(c)
+                    radii.append(r + peer.radius)
+        if centers:
+            discs = Footprints(np.asarray(centers), t, 0.0, np.asarray(radii))
+            footprint_raster(discs, grid.shape, self.config.cells_per_unit, t,
+                             margin=0.5 * self.planner.resolution, out=grid)
+        return moving
+
+    def _peer_conflict(self, knots: NDArray, times: NDArray, t: float) -> float:
+        """First time a timed path (held at its end) meets another robot of the fleet (``inf``: never).
+
+        Robots this robot gives way to are tested over the whole future,
+        the others over the next step only (they give way themselves).
+        """
+        out = np.inf
+        if not self.peers:
+            return out
+        r = self.scenario.robot_radius
+        for peer in self.peers:
+            until = np.inf if peer.yield_to else t + self.scenario.dt
+            out = min(out, first_contact(knots, times, peer.knots, peer.times, r + peer.radius + PEER_MARGIN,
+                                         t, until))
+        return out
+
+    def _peers_clear(self, t: float, robot: NDArray, knots: NDArray | None = None,
+                     times: NDArray | None = None) -> bool:
+        """Whether the current plan (or the given one) keeps clear of the other robots for long enough:
+        a robot given way to must not be met at all, any other not within the next step."""
+        if not self.peers:
+            return True
+        if knots is None:
+            knots, times = self._remaining(t, robot)
+        return self._peer_conflict(knots, times, t) == np.inf
+
+    def _give_way(self, t: float, robot: NDArray, sensor: Sensor) -> bool:
+        """The plan is safe from obstacles for the next step but meets another robot: make way.
+
+        In order: delay the plan by the fewest steps (up to
+        ``max_yield_wait``) that clear it of every robot; replan with the
+        robots marked (no check: the footprints are not the problem); delay
+        it by one step if standing still is safe; else give up (the caller
+        takes the fallback step). Returns whether a plan to follow is set.
+        """
+        sc = self.scenario
+        knots, times = self._remaining(t, robot)
+        for w in range(1, self.config.max_yield_wait + 1):
+            k2, t2 = np.vstack([robot, knots]), np.concatenate([[t], times + w * sc.dt])
+            if self._conflict_of(k2, t2, self._partial) > t + sc.dt + _EPS and self._peers_clear(t, robot, k2, t2):
+                self._adopt(t, k2, t2, self._partial)
+                self.stats.choices["give-way"] = self.stats.choices.get("give-way", 0) + 1
+                return True
+        saved = (self._knots, self._times, self._partial, self._conflict_time)
+        if t >= self._retry_at - _EPS:
+            self._replan(t, robot)
+            if self._safe_for_step(t) and self._peers_clear(t, robot):
+                return True
+            if self._knots is None:  # no plan found: keep the old one (it is still safe from obstacles)
+                self._knots, self._times, self._partial, self._conflict_time = saved
+            knots, times = self._remaining(t, robot)
+        k2, t2 = np.vstack([robot, knots]), np.concatenate([[t], times + sc.dt])
+        if self._conflict_of(k2, t2, self._partial) > t + sc.dt + _EPS and \
+                self._peer_conflict(k2, t2, t) > t + sc.dt + _EPS and self._standable(robot[None, :])[0]:
+            self._adopt(t, k2, t2, self._partial)
+            self.stats.choices["give-way"] = self.stats.choices.get("give-way", 0) + 1
+            return True
+        return False
+
+    def intent(self, t: float, robot: NDArray) -> tuple[NDArray, NDArray]:
+        """The timed path this robot means to follow from ``robot`` at ``t``: the rest of its plan, or a
+        hold where it stands if it has none."""
+        if self._knots is None:
+            return np.asarray(robot, dtype=float).reshape(1, 2).copy(), np.array([float(t)])
+        return self._remaining(t, np.asarray(robot, dtype=float))
+
+    def announced(self, t: float, robot: NDArray, nxt: NDArray) -> tuple[NDArray, NDArray]:
+        """The timed path this robot announces to the fleet after deciding its step ``robot -> nxt``
+        over ``[t, t + dt]``: that step, then the rest of its plan (held at the end)."""
+        t1 = t + self.scenario.dt
+        knots, times = np.vstack([robot, nxt]), np.array([t, t1])
+        if self._knots is None:
+            return knots, times
+        i = int(np.searchsorted(self._times, t1 + _EPS, side="right"))
+        return np.vstack([knots, self._knots[i:]]), np.concatenate([times, self._times[i:]])
 
     def _adopt(self, t: float, knots: NDArray, times: NDArray, partial: bool) -> None:
         self._knots, self._times = knots, times
@@ -407,6 +581,7 @@ class CheckAndReset:
             if result.ok:
                 knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
                 self._adopt(t, knots, times, partial=False)
+                self._revisit_at = t + PEER_REVISIT_STEPS * sc.dt if self._marked_peers else np.inf
                 return
             log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
         self.stats.failed_plans += 1
@@ -486,6 +661,13 @@ class CheckAndReset:
             safe &= segments_clear_unless_cleared(self._lost, self._cleared_last, here, cand, t, t + sc.dt)
         if self._unseen is not None:
             safe[safe] = self._standable(cand[safe])
+        if self.peers:
+            # Clear of every other robot over the step (each candidate then holds).
+            clear_of_peers = np.array([self._peer_step_clear(t, robot, c) for c in cand])
+            safe &= clear_of_peers
+            ok_peers = ok & clear_of_peers
+            if ok_peers.any():
+                ok = ok_peers
         if safe.any():
             idx = np.flatnonzero(safe)
             best = idx[np.argmin(np.hypot(*(cand[idx] - self._goal).T), axis=0)]
@@ -503,6 +685,14 @@ class CheckAndReset:
         self._last_unsafe = t
         self.stats.unsafe_steps += 1
         return cand[idx[np.argmax(clear)]].copy()
+
+    def _peer_step_clear(self, t: float, robot: NDArray, end: NDArray) -> bool:
+        """Whether the straight step ``robot -> end`` over ``[t, t + dt]`` keeps clear of every other robot."""
+        knots, times = np.vstack([robot, end]), np.array([t, t + self.scenario.dt])
+        r = self.scenario.robot_radius
+        t1 = t + self.scenario.dt
+        return all(first_contact(knots, times, p.knots, p.times, r + p.radius + PEER_MARGIN, t, t1) == np.inf
+                   for p in self.peers)
 
     # -- the Policy interface ----------------------------------------------
 
@@ -550,6 +740,29 @@ class CheckAndReset:
         near = d < self._sensor_radii[None, :] + sc.robot_radius + self.config.warning_distance
         return bool(near[:, self._kf.seen].any())
 
+    def _go(self, t: float, robot: NDArray, sensor: Sensor) -> bool:
+        """Whether the plan's next step can be taken: safe from every footprint and, in a fleet, clear of
+        the other robots (giving way to them if only they are in the way)."""
+        if not self._safe_for_step(t):
+            return False
+        if t >= self._revisit_at - _EPS:
+            self._revisit(t, robot)
+        return self._peers_clear(t, robot) or self._give_way(t, robot, sensor)
+
+    def _revisit(self, t: float, robot: NDArray) -> None:
+        """Replan a plan that went around other robots (they have moved since); keep the shorter one."""
+        old = (self._knots, self._times, self._partial, self._conflict_time)
+        stats = (self.stats.failed_plans, self._failures, self._retry_at)
+        left = polyline_length(self._remaining(t, robot)[0])
+        self._replan(t, robot)
+        if self._knots is None or polyline_length(self._knots) >= left - 1e-6 or not self._safe_for_step(t):
+            if self._knots is not None:
+                self.stats.plans.pop()  # never followed
+            self._knots, self._times, self._partial, self._conflict_time = old
+            self.stats.failed_plans, self._failures, self._retry_at = stats
+        # Again later only while other robots were still in the way of this plan.
+        self._revisit_at = t + PEER_REVISIT_STEPS * self.scenario.dt if self._marked_peers else np.inf
+
     def act(self, t: float, robot_xy: NDArray, sensor: Sensor) -> NDArray:
         robot = np.asarray(robot_xy, dtype=float)
         if self._safe_for_step(t) and self._warning(t):
@@ -557,10 +770,10 @@ class CheckAndReset:
             self._check(robot, sensor)
             self.stats.early_checks += 1
             self._replan(t, robot)
-        if self._safe_for_step(t):
+        if self._go(t, robot, sensor):
             return position_at(self._knots, self._times, t + self.scenario.dt)
         alternatives = self.config.variable_speed or self.config.planning == "space-time"
-        if alternatives and self._observed_at != t and self._avoid_check(t, robot) and self._safe_for_step(t):
+        if alternatives and self._observed_at != t and self._avoid_check(t, robot) and self._go(t, robot, sensor):
             return position_at(self._knots, self._times, t + self.scenario.dt)
         # A footprint could reach the next step of the plan (or there is no
         # plan): stop here, check, reset the footprints, replan from here.
@@ -568,7 +781,7 @@ class CheckAndReset:
             self._check(robot, sensor)
         if t >= self._retry_at - _EPS:
             self._replan(t, robot)
-        if self._safe_for_step(t):
+        if self._go(t, robot, sensor):
             return position_at(self._knots, self._times, t + self.scenario.dt)
         self.stats.fallback_steps += 1
         self._knots = self._times = None  # the robot leaves the plan
