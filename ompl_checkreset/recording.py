@@ -208,6 +208,7 @@ def _record_robot(
     planning_times_s: Sequence[float] | None,
     planning_steps: Sequence[int] | None,
     goal_color: tuple[int, int, int] = (40, 170, 60),
+    plan_color: tuple[int, int, int] = (120, 40, 200),
 ) -> None:
     """One robot: its goal, positions, travelled segments, plans, checks and metrics."""
     times, sim, seq = _columns(trace)
@@ -235,7 +236,6 @@ def _record_robot(
         )
 
     # Plans: one log call per adopted plan (a few dozen at most).
-    plan_color = (120, 40, 200) if color == _ROBOT_COLOR else color
     for i, k in enumerate(trace.plan_steps):
         pts, _ = trace.plan(i)
         rec.set_time("step", sequence=int(k))
@@ -301,7 +301,8 @@ def record_fleet(result, rec: rr.RecordingStream, *, planning: Sequence[tuple[Se
         if not result.share:
             _record_footprints(longest, rec, f"world/robots/{i}/footprints", padded(tr), color + (110,))
         times, steps = planning[i] if planning is not None else (None, None)
-        _record_robot(tr, rec, _Layout.fleet(i), color, f"robot {i}", times, steps, goal_color=color)
+        _record_robot(tr, rec, _Layout.fleet(i), color, f"robot {i}", times, steps, goal_color=color,
+                      plan_color=color)
 
 
 def _footprints_touching_plan(trace: Trace) -> np.ndarray:
