@@ -20,12 +20,11 @@ run as a bar chart. A crash in one episode is reported in its row, not lost.
 from __future__ import annotations
 
 import argparse
-import csv
 import traceback
 from concurrent.futures import ProcessPoolExecutor
 
 import ompl_checkreset as ocr
-from ompl_checkreset.bench.report import mean_ci
+from ompl_checkreset.bench.report import mean_ci, write_rows
 
 # (label, preset, scenario overrides, CheckResetConfig kwargs)
 CONFIGS = (
@@ -74,11 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, jobs, chunksize=4))
     if args.csv:
-        keys = sorted({k for r in rows for k in r})
-        with open(args.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=keys)
-            w.writeheader()
-            w.writerows(rows)
+        write_rows(rows, args.csv)
     print(f"seeds 0..{args.seeds - 1}, RRTConnect, check-and-reset\n")
     print("| configuration | reached | collisions | unsafe steps | checks per run | path length | steps | errors |")
     print("|---|---|---|---|---|---|---|---|")

@@ -24,7 +24,6 @@ A crash in one episode is reported in its row, not lost.
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
@@ -32,7 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import ompl_checkreset as ocr
-from ompl_checkreset.bench.report import mean_ci
+from ompl_checkreset.bench.report import mean_ci, write_rows
 from ompl_checkreset.fleet import run_alone, run_fleet
 
 MODES = ("shared", "own", "alone")
@@ -90,11 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, jobs, chunksize=1))
     if args.csv:
-        keys = sorted({k for r in rows for k in r})
-        with open(args.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=keys)
-            w.writeheader()
-            w.writerows(rows)
+        write_rows(rows, args.csv)
     print(f"`paper`, seeds 0..{args.seeds - 1}, RRTConnect, check-and-reset, crossing layout\n")
     print("| robots | mode | reached | collisions (obstacles) | collisions (robots) | unsafe steps | checks per robot "
           "| checks in all | makespan | sum of arrival times | wall ms per step | errors |")

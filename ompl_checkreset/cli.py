@@ -277,17 +277,24 @@ def _cmd_fleet(args: argparse.Namespace, sc: Scenario, pconf, cconf) -> int:
     if args.trace:
         base = Path(args.trace)
         for i, r in enumerate(result.robots):
-            target = base.with_name(f"{base.stem}.robot{i}{base.suffix or '.npz'}")
-            try:
-                r.trace.save(target)
-            except OSError as e:
-                raise ConfigError("trace", f"cannot write {str(target)!r}: {e.strerror or e}") from None
-    summary = result.summary()
-    if args.json:
+            _save_trace(r.trace, str(base.with_name(f"{base.stem}.robot{i}{base.suffix or '.npz'}")))
+    _emit(result.summary(), args.json, _print_fleet)
+    return 0
+
+
+def _save_trace(trace, path: str) -> None:
+    try:
+        trace.save(path)
+    except OSError as e:
+        raise ConfigError("trace", f"cannot write {path!r}: {e.strerror or e}") from None
+
+
+def _emit(summary: dict, as_json: bool, human) -> None:
+    """One JSON object, or the human summary."""
+    if as_json:
         print(json.dumps(summary))
     else:
-        _print_fleet(summary)
-    return 0
+        human(summary)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -304,23 +311,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
                             ("no_baseline", args.no_baseline)):
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
-    if fleet:
-        return _cmd_fleet(args, sc, PlannerConfig(planner=args.planner), _policy_config(args))
     pconf = PlannerConfig(planner=args.planner)
     cconf = _policy_config(args)
+    if fleet:
+        return _cmd_fleet(args, sc, pconf, cconf)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}") as rec:
         result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec)
     if args.trace:
-        try:
-            result.trace.save(args.trace)
-        except OSError as e:
-            raise ConfigError("trace", f"cannot write {args.trace!r}: {e.strerror or e}") from None
-    summary = result.summary()
-    if args.json:
-        print(json.dumps(summary))
-    else:
-        _print_human(summary)
+        _save_trace(result.trace, args.trace)
+    _emit(result.summary(), args.json, _print_human)
     return 0
 
 

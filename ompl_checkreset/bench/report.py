@@ -31,6 +31,17 @@ PLOT_METRICS = (("checks", "checks per run"), ("path_length", "path length, cell
                 ("planning_time_s", "planning time per episode, s (log)"))
 
 
+def write_rows(rows: Sequence[dict], path: str) -> None:
+    """Rows (dicts, keys may differ: a crashed episode has ``error`` and few others) as one CSV file."""
+    import csv
+
+    keys = sorted({k for r in rows for k in r})
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+
+
 def mean_ci(values: Sequence[float], level: float = 0.95) -> tuple[float, float]:
     """Mean and the half-width of its ``level`` confidence interval (Student's t; nan below 2 values)."""
     from scipy import stats
