@@ -49,6 +49,8 @@ PEER_MARGIN = 1e-6
 PEER_MARK_DISTANCE = 10.0
 # A plan made around other robots is revisited this many steps later (they have moved by then).
 PEER_REVISIT_STEPS = 10
+# After a shared check, a plan longer than this times the straight line to its end is revisited.
+DETOUR_RATIO = 1.05
 
 
 @dataclass(frozen=True)
@@ -313,6 +315,13 @@ class CheckAndReset:
         if self._kf is not None:
             self._kf.update(obs.ids, obs.positions, obs.time)
         self._update_conflict()
+        if self._knots is not None:
+            # A shared check means this robot replans less often, so a plan with a detour would be kept
+            # longer than alone: look for a shorter one at the next step (kept only if shorter).
+            i = int(np.searchsorted(self._times, obs.time, side="right"))
+            rest = polyline_length(self._knots[max(0, i - 1):])
+            if rest > DETOUR_RATIO * float(np.hypot(*(self._knots[-1] - self._knots[max(0, i - 1)]))) + 1.0:
+                self._revisit_at = min(self._revisit_at, obs.time)
 
     def _path_conflict(self, knots: NDArray, times: NDArray) -> float:
         """First time any footprint or unseen obstacle could meet a timed path (``inf``: never)."""
