@@ -23,7 +23,6 @@ reported in its row, not lost.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 import traceback
@@ -32,6 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import ompl_checkreset as ocr
+from ompl_checkreset.bench.report import write_rows
 from ompl_checkreset.planning import PlannerConfig
 
 BASELINE = 1  # index into CONFIGS of the row the ratios are taken against
@@ -111,11 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             rows = list(pool.map(one, jobs, chunksize=2))
     wall = time.perf_counter() - t0
     if args.csv:
-        keys = sorted({k for r in rows for k in r})
-        with open(args.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=keys)
-            w.writeheader()
-            w.writerows(rows)
+        write_rows(rows, args.csv)
 
     by = {ci: [r for r in rows if r["config"] == CONFIGS[ci][0] and "error" not in r] for ci in chosen}
     base = {r["seed"]: r for r in by.get(BASELINE, [])}
