@@ -70,6 +70,12 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                    help="early warning: check sooner when a Kalman-predicted obstacle course nears the plan")
     p.add_argument("--check-cost", type=float, metavar="C",
                    help="cost of a check in time units, against the time an alternative loses (default 10)")
+    p.add_argument("--objective", help="planner objective: length (default) or clearance (needs an optimizing "
+                   "planner, e.g. --planner BITstar)")
+    p.add_argument("--clearance-weight", type=float, metavar="W",
+                   help="weight of the clearance penalty against path length (default 1)")
+    p.add_argument("--clearance-scale", type=float, metavar="CELLS",
+                   help="clearance beyond which a state costs no penalty, cells (default 20)")
     p.add_argument("--verbose", action="store_true", help="show OMPL's and the loop's log")
 
 
@@ -297,9 +303,18 @@ def _emit(summary: dict, as_json: bool, human) -> None:
         human(summary)
 
 
+def _planner_config(args: argparse.Namespace, name: str):
+    """The bridge's config for planner ``name`` from --objective and its knobs."""
+    from ompl_checkreset.planning import PlannerConfig
+
+    knobs = {"objective": args.objective, "clearance_weight": args.clearance_weight,
+             "clearance_scale": args.clearance_scale}
+    return PlannerConfig(planner=name, **{k: v for k, v in knobs.items() if v is not None})
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
-    from ompl_checkreset.planning import PlannerConfig, set_ompl_verbosity
+    from ompl_checkreset.planning import set_ompl_verbosity
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
@@ -311,7 +326,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                             ("no_baseline", args.no_baseline)):
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
-    pconf = PlannerConfig(planner=args.planner)
+    pconf = _planner_config(args, args.planner)
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)
@@ -357,7 +372,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from ompl_checkreset.episode import run_episode
-    from ompl_checkreset.planning import PlannerConfig, planner_spec, set_ompl_verbosity
+    from ompl_checkreset.planning import planner_spec, set_ompl_verbosity
 
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s: %(message)s", stream=sys.stderr)
@@ -375,7 +390,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     # The world's stream does not depend on planning: every planner meets the same obstacle motion.
     with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names) as rec:
-        results = [run_episode(sc, PlannerConfig(planner=n), args.policy, policy_config=cconf,
+        results = [run_episode(sc, _planner_config(args, n), args.policy, policy_config=cconf,
                                recording=rec, recording_prefix=n) for n in names]
     for r in results:
         s = r.summary()

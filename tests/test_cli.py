@@ -321,3 +321,22 @@ def test_trace_written_by_cli_has_documented_fields(tmp_path, run_cli):
         "dt", "start", "goal", "goal_tolerance", "checks", "static_map", "plan_steps", "plan_offsets",
         "plan_points", "plan_times", "seed", "seen_step", "footprint", "risk_eps",
     }
+
+
+def test_objective_flags_reach_the_planner(capsys):
+    code, out, err = call_main(["run", *SMALL, "--planner", "BITstar", "--objective", "clearance",
+                                "--clearance-weight", "2", "--clearance-scale", "5", "--json"], capsys)
+    assert code == 0, err
+    s = json.loads(out)
+    assert s["planner"] == "BITstar" and s["collisions"] == 0
+
+
+@pytest.mark.parametrize(("argv", "field"), [
+    (["--objective", "clearance"], "objective"),  # the default planner ignores objectives
+    (["--planner", "BITstar", "--objective", "shortest"], "objective"),
+    (["--planner", "BITstar", "--objective", "clearance", "--clearance-scale", "0"], "clearance_scale"),
+])
+def test_bad_objective_flags_are_one_line_errors(argv, field, capsys):
+    code, out, err = call_main(["run", *SMALL, *argv], capsys)
+    assert code == 2 and out == ""
+    assert err.strip().count("\n") == 0 and f"error: {field}:" in err
