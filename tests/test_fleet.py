@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from independent_audit import audit_trace
 from rerun.chunk import RrdReader
 
@@ -293,3 +295,32 @@ def test_the_example_fleet_runs_from_the_cli(capsys):
     s = json.loads(out)
     assert s["robots"] == 4 and s["collisions"] == 0 and s["robot_collisions"] == 0
     assert "checks_saved_by_sharing" not in s
+
+
+@st.composite
+def crowded_fleets(draw):
+    """Up to 6 robots with random starts and goals on a small map, with a few obstacles."""
+    k = draw(st.integers(2, 6))
+    side = draw(st.integers(12, 30))
+    # Starts and goals on a lattice 2.5 cells apart (more than two radii plus two tolerances).
+    m = int((side - 2) // 2.5)
+    spots = draw(st.lists(st.integers(0, m * m - 1), min_size=2 * k, max_size=2 * k, unique=True))
+    pts = [(1.25 + 2.5 * (i % m), 1.25 + 2.5 * (i // m)) for i in spots]
+    return dict(width=side, height=side, goal=(side - 0.5, side - 0.5), spawn_clearance=2.0, max_steps=600,
+                obstacle_count=draw(st.integers(0, 8)), seed=draw(st.integers(0, 1000)),
+                robots=tuple((pts[2 * i], pts[2 * i + 1]) for i in range(k)))
+
+
+@settings(max_examples=25, deadline=None)
+@given(spec=crowded_fleets())
+def test_crowded_random_fleets_never_collide(spec):
+    try:
+        sc = preset("dense", **spec)
+        fleet = run_fleet(sc)
+    except ConfigError as e:
+        assume("obstacle_count" not in str(e))  # no room for the obstacles: a legitimate refusal
+        raise
+    assert fleet.collisions == 0 and fleet.robot_collisions == 0
+    assert all(r.unsafe_steps == 0 for r in fleet.robots)
+    assert sampled_min_gap(fleet_paths(fleet), substeps=8) >= 1.0 - 1e-6
+    assert fleet.reached_goal, [r.steps for r in fleet.robots]
