@@ -256,7 +256,8 @@ def _earliest_square(d, u, r0, v, dur):
     for k in range(2):
         for g, h in ((u[..., k] - v, r0 - d[..., k]), (-u[..., k] - v, r0 + d[..., k])):
             g, h = np.broadcast_arrays(g, h)
-            with np.errstate(divide="ignore", invalid="ignore"):
+            # Tiny |g| overflows to inf; those entries are masked out below.
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 bound = h / g
             pos = g > 1e-12
             neg = g < -1e-12
