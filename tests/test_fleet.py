@@ -324,3 +324,16 @@ def test_crowded_random_fleets_never_collide(spec):
     assert all(r.unsafe_steps == 0 for r in fleet.robots)
     assert sampled_min_gap(fleet_paths(fleet), substeps=8) >= 1.0 - 1e-6
     assert fleet.reached_goal, [r.steps for r in fleet.robots]
+
+
+def test_cli_fleet_writes_one_trace_per_robot(tmp_path, capsys):
+    from ompl_checkreset import Trace
+
+    code = main(["run", "--preset", "dense", "--robots", "2", "--seed", "3", "--no-baseline", "--json",
+                 "--trace", str(tmp_path / "run.npz")])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    s = json.loads(out)
+    for i in range(2):
+        tr = Trace.load(tmp_path / f"run.robot{i}.npz")
+        assert tr.steps == s["per_robot"][i]["steps"] and len(tr.checks) == s["per_robot"][i]["checks"]
