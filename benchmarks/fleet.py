@@ -1,6 +1,7 @@
 """Fleets on the paper's world: K = 1, 2, 4, 8 robots, sharing checks on and off (issue 8).
 
-Usage: python benchmarks/fleet.py [--seeds 100] [--robots 1,2,4,8] [--jobs 2] [--plot FILE] [--csv FILE]
+Usage: python benchmarks/fleet.py [--seeds 100] [--robots 1,2,4,8] [--jobs 2] [--sensor-range R]
+       [--comm-range C] [--plot FILE] [--csv FILE]
 
 Every row runs check-and-reset with RRTConnect on seeds 0..N-1 of `paper`
 (500 x 500, 50 random-walk obstacles at half the robot's speed, square
@@ -24,6 +25,7 @@ A crash in one episode is reported in its row, not lost.
 from __future__ import annotations
 
 import argparse
+import math
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor
@@ -37,10 +39,10 @@ from ompl_checkreset.fleet import run_alone, run_fleet
 MODES = ("shared", "own", "alone")
 
 
-def one(job: tuple[int, str, int]) -> dict:
-    k, mode, seed = job
+def one(job: tuple[int, str, int, float, float]) -> dict:
+    k, mode, seed, sensor_range, comm_range = job
     row = {"robots": k, "mode": mode, "seed": seed}
-    sc = ocr.preset("paper", seed=seed)
+    sc = ocr.preset("paper", seed=seed, sensor_range=sensor_range)
     t0 = time.perf_counter()
     try:
         if mode == "alone":
@@ -50,7 +52,7 @@ def one(job: tuple[int, str, int]) -> dict:
                        makespan=max(r.sim_time for r in rs), arrivals=sum(r.sim_time for r in rs),
                        steps=max(r.steps for r in rs))
         else:
-            f = run_fleet(sc, robots=k, share=mode == "shared")
+            f = run_fleet(sc, robots=k, share=mode == "shared", comm_range=comm_range)
             row.update(reached=f.reached_goal, collisions=f.collisions, robot_collisions=f.robot_collisions,
                        unsafe=sum(r.unsafe_steps for r in f.robots), checks=f.checks,
                        makespan=f.makespan if f.makespan is not None else np.nan,
@@ -78,19 +80,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=100)
     ap.add_argument("--robots", default="1,2,4,8", help="comma-separated fleet sizes")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--sensor-range", type=float, default=math.inf, help="every robot's check range, cells")
+    ap.add_argument("--comm-range", type=float, default=math.inf, help="how far a shared check carries, cells")
     ap.add_argument("--plot", help="write checks per robot and makespan against K here (PNG)")
     ap.add_argument("--csv", help="write one row per episode here")
     args = ap.parse_args(argv)
     sizes = [int(k) for k in args.robots.split(",")]
     # A fleet of one is the same robot alone: no "own" or "alone" rows for it.
-    jobs = [(k, m, s) for k in sizes for m in (MODES if k > 1 else ("shared",)) for s in range(args.seeds)]
+    jobs = [(k, m, s, args.sensor_range, args.comm_range) for k in sizes for m in (MODES if k > 1 else ("shared",))
+            for s in range(args.seeds)]
     # Biggest fleets first, so the pool does not end on one long job.
     jobs.sort(key=lambda j: -j[0])
     with ProcessPoolExecutor(args.jobs) as pool:
         rows = list(pool.map(one, jobs, chunksize=1))
     if args.csv:
         write_rows(rows, args.csv)
-    print(f"`paper`, seeds 0..{args.seeds - 1}, RRTConnect, check-and-reset, crossing layout\n")
+    print(f"`paper`, seeds 0..{args.seeds - 1}, RRTConnect, check-and-reset, crossing layout, "
+          f"sensor range {args.sensor_range:g}, communication range {args.comm_range:g}\n")
     print("| robots | mode | reached | collisions (obstacles) | collisions (robots) | unsafe steps | checks per robot "
           "| checks in all | makespan | sum of arrival times | wall ms per step | errors |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
