@@ -99,6 +99,11 @@ class _Log:
     seen: list
 
 
+def seen_steps(last_seen: np.ndarray, dt: float) -> np.ndarray:
+    """(N,) step of each obstacle's last sighting from the policy's times (``nan``: never seen, -1)."""
+    return np.where(np.isnan(last_seen), -1, np.rint(np.nan_to_num(last_seen) / dt)).astype(np.int64)
+
+
 def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _Log) -> Trace:
     """The (possibly partial) trace from what the runner logged so far."""
     dt = scenario.dt
@@ -220,10 +225,9 @@ def run_episode(
                 raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
                                    f"(limit {scenario.robot_speed * dt:g})")
             last = getattr(pol, "last_seen", None)
-            n = len(world.positions)
             # What the robot knew when it took step k: last sighting per obstacle (-1: never seen).
-            log_.seen.append(np.where(np.isnan(last), -1, np.rint(np.nan_to_num(last) / dt)).astype(np.int64)
-                             if last is not None else np.full(n, k, dtype=np.int64))
+            log_.seen.append(seen_steps(last, dt) if last is not None
+                             else np.full(len(world.positions), k, dtype=np.int64))
             world.step()
             robot = nxt
             log_.robots.append(robot.copy())

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.audit import count_robot_contacts
-from ompl_checkreset.episode import EpisodeResult, Outcome, _build_trace, _Log, episode_result
+from ompl_checkreset.episode import EpisodeResult, Outcome, _build_trace, _Log, episode_result, seen_steps
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.planning import PlannerConfig, planner_spec
 from ompl_checkreset.policies import CheckAndReset, CheckResetConfig
@@ -197,6 +197,30 @@ class _FleetSensor(Sensor):
         return obs
 
 
+@dataclass
+class _Run:
+    """What one simulation of (part of) a fleet leaves behind, one list entry per robot that ran."""
+
+    scenarios: list[Scenario]
+    policies: list[CheckAndReset]
+    sensors: list[Sensor]
+    world: World
+    logs: list[_Log]
+    outcomes: list[Outcome]
+    wall_s: list[float]
+    steps: int
+    paths: NDArray[np.float64]  # (K, T+1, 2): every robot at every instant (parked robots hold)
+
+    def results(self, pconf: PlannerConfig) -> tuple[EpisodeResult, ...]:
+        """Each robot's own result, audited against the obstacles."""
+        out = []
+        for sc, pol, sensor, log_, outcome, wall in zip(self.scenarios, self.policies, self.sensors, self.logs,
+                                                        self.outcomes, self.wall_s, strict=True):
+            trace = _build_trace(sc, self.world, sensor, pol, log_)
+            out.append(episode_result(sc, pconf, pol, self.world.radii, trace, outcome, wall))
+        return tuple(out)
+
+
 def _simulate(
     scenario: Scenario,
     pconf: PlannerConfig,
@@ -205,7 +229,7 @@ def _simulate(
     members: Sequence[int],
     share: bool,
     comm_range: float,
-) -> tuple[list, list, list, World, list[_Log], list[Outcome], list[float], int, NDArray]:
+) -> _Run:
     """Run robots ``members`` of the fleet ``pairs`` together (the others absent). Robot ``i`` draws
     from seed stream ``i + 1`` whoever runs with it, so a robot alone and in the fleet plan alike."""
     seqs = np.random.SeedSequence(scenario.seed).spawn(1 + len(pairs))
@@ -255,7 +279,6 @@ def _simulate(
         announced[a] = pols[a].intent(0.0, pos[a])
         walls[a] += time.perf_counter() - w0
     max_step = scenario.robot_speed * dt * (1 + 1e-9) + 1e-12
-    k = 0
     paths = [[p.copy()] for p in pos]  # every robot at every instant (parked robots hold)
     for k in range(scenario.max_steps):
         if all(done):
@@ -275,8 +298,7 @@ def _simulate(
                                    f"(limit {scenario.robot_speed * dt:g})")
             nxt[a] = step
             announced[a] = pol.announced(t, pos[a], step)
-            last = pol.last_seen
-            logs[a].seen.append(np.where(np.isnan(last), -1, np.rint(np.nan_to_num(last) / dt)).astype(np.int64))
+            logs[a].seen.append(seen_steps(pol.last_seen, dt))
             walls[a] += time.perf_counter() - w0
         world.step()
         for a in range(m):
@@ -290,18 +312,8 @@ def _simulate(
             if math.dist(pos[a], scens[a].goal) <= scens[a].goal_tolerance:
                 done[a] = True
                 announced[a] = hold(pos[a], t + dt)
-        k += 1
     outcomes = [Outcome.REACHED if d else Outcome.STEP_LIMIT for d in done]
-    steps = len(paths[0]) - 1
-    return scens, pols, sensors, world, logs, outcomes, walls, steps, np.asarray(paths)
-
-
-def _results(scens, pconf, pols, sensors, world, logs, outcomes, walls) -> tuple[EpisodeResult, ...]:
-    out = []
-    for sc, pol, sensor, log_, outcome, wall in zip(scens, pols, sensors, logs, outcomes, walls, strict=True):
-        trace = _build_trace(sc, world, sensor, pol, log_)
-        out.append(episode_result(sc, pconf, pol, world.radii, trace, outcome, wall))
-    return tuple(out)
+    return _Run(scens, pols, list(sensors), world, logs, outcomes, walls, len(paths[0]) - 1, np.asarray(paths))
 
 
 def _configs(scenario: Scenario, planner, policy_config, refuse_known_crashes: bool):
@@ -359,16 +371,16 @@ def run_fleet(
     pconf, config = _configs(scenario, planner, policy_config, refuse_known_crashes)
     pairs = fleet_of(scenario, robots)
     _check_maps(scenario, pairs, pconf)
-    sim = _simulate(scenario, pconf, config, pairs, range(len(pairs)), share, comm_range)
-    scens, pols, sensors, world, logs, outcomes, walls, steps, paths = sim
-    per = _results(scens, pconf, pols, sensors, world, logs, outcomes, walls)
-    events, per_robot = count_robot_contacts(paths, np.full(len(pairs), scenario.robot_radius))
-    result = FleetResult(per, events, tuple(int(x) for x in per_robot), bool(share), float(comm_range), steps,
-                         scenario.dt, scenario.collision_penalty, time.perf_counter() - wall0)
+    run = _simulate(scenario, pconf, config, pairs, range(len(pairs)), share, comm_range)
+    events, per_robot = count_robot_contacts(run.paths, np.full(len(pairs), scenario.robot_radius))
+    result = FleetResult(run.results(pconf), events, tuple(int(x) for x in per_robot), bool(share),
+                         float(comm_range), run.steps, scenario.dt, scenario.collision_penalty,
+                         time.perf_counter() - wall0)
     if recording is not None:
         from ompl_checkreset.recording import record_fleet
 
-        record_fleet(result, recording, planning=[(p.stats.planning_times_s, p.stats.planning_steps) for p in pols])
+        record_fleet(result, recording,
+                     planning=[(p.stats.planning_times_s, p.stats.planning_steps) for p in run.policies])
     return result
 
 
@@ -392,7 +404,5 @@ def run_alone(
     _check_maps(scenario, pairs, pconf)
     out = []
     for i in range(len(pairs)):
-        scens, pols, sensors, world, logs, outcomes, walls, _, _ = _simulate(
-            scenario, pconf, config, pairs, [i], False, math.inf)
-        out.extend(_results(scens, pconf, pols, sensors, world, logs, outcomes, walls))
+        out.extend(_simulate(scenario, pconf, config, pairs, [i], False, math.inf).results(pconf))
     return tuple(out)
