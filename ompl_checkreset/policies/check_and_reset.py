@@ -34,7 +34,7 @@ from ompl_checkreset.scenario import Scenario
 from ompl_checkreset.sensor import Observation, Sensor, cells_in_sight, cleared_subcells, walls_in_window
 from validity.footprints import Footprints, first_conflict, segment_hit_times
 from validity.raster import footprint_raster
-from validity.trajectories import first_contact
+from validity.trajectories import first_contact, hold
 from validity.unseen import UnseenRegion, first_conflict_unless_cleared, segments_clear_unless_cleared
 
 log = logging.getLogger(__name__)
@@ -318,9 +318,8 @@ class CheckAndReset:
         if self._knots is not None:
             # A shared check means this robot replans less often, so a plan with a detour would be kept
             # longer than alone: look for a shorter one at the next step (kept only if shorter).
-            i = int(np.searchsorted(self._times, obs.time, side="right"))
-            rest = polyline_length(self._knots[max(0, i - 1):])
-            if rest > DETOUR_RATIO * float(np.hypot(*(self._knots[-1] - self._knots[max(0, i - 1)]))) + 1.0:
+            rest = self._knots[max(0, int(np.searchsorted(self._times, obs.time, side="right")) - 1):]
+            if polyline_length(rest) > DETOUR_RATIO * float(np.hypot(*(rest[-1] - rest[0]))) + 1.0:
                 self._revisit_at = min(self._revisit_at, obs.time)
 
     def _path_conflict(self, knots: NDArray, times: NDArray) -> float:
@@ -385,20 +384,22 @@ class CheckAndReset:
                              margin=0.5 * self.planner.resolution, out=grid)
         return moving
 
-    def _peer_conflict(self, knots: NDArray, times: NDArray, t: float) -> float:
+    def _peer_conflict(self, knots: NDArray, times: NDArray, t: float, until: float | None = None) -> float:
         """First time a timed path (held at its end) meets another robot of the fleet (``inf``: never).
 
         Robots this robot gives way to are tested over the whole future,
-        the others over the next step only (they give way themselves).
+        the others over the next step only (they give way themselves);
+        with ``until``, every robot up to that time.
         """
         out = np.inf
         if not self.peers:
             return out
         r = self.scenario.robot_radius
+        step_end = t + self.scenario.dt
         for peer in self.peers:
-            until = np.inf if peer.yield_to else t + self.scenario.dt
+            end = until if until is not None else np.inf if peer.yield_to else step_end
             out = min(out, first_contact(knots, times, peer.knots, peer.times, r + peer.radius + PEER_MARGIN,
-                                         t, until))
+                                         t, end))
         return out
 
     def _peers_clear(self, t: float, robot: NDArray, knots: NDArray | None = None,
@@ -423,10 +424,10 @@ class CheckAndReset:
         sc = self.scenario
         knots, times = self._remaining(t, robot)
         for w in range(1, self.config.max_yield_wait + 1):
-            k2, t2 = np.vstack([robot, knots]), np.concatenate([[t], times + w * sc.dt])
+            k2, t2 = self._delayed(t, robot, knots, times, w)
             if self._conflict_of(k2, t2, self._partial) > t + sc.dt + _EPS and self._peers_clear(t, robot, k2, t2):
                 self._adopt(t, k2, t2, self._partial)
-                self.stats.choices["give-way"] = self.stats.choices.get("give-way", 0) + 1
+                self._count_choice("give-way")
                 return True
         saved = (self._knots, self._times, self._partial, self._conflict_time)
         if t >= self._retry_at - _EPS:
@@ -436,19 +437,27 @@ class CheckAndReset:
             if self._knots is None:  # no plan found: keep the old one (it is still safe from obstacles)
                 self._knots, self._times, self._partial, self._conflict_time = saved
             knots, times = self._remaining(t, robot)
-        k2, t2 = np.vstack([robot, knots]), np.concatenate([[t], times + sc.dt])
+        k2, t2 = self._delayed(t, robot, knots, times, 1)
         if self._conflict_of(k2, t2, self._partial) > t + sc.dt + _EPS and \
                 self._peer_conflict(k2, t2, t) > t + sc.dt + _EPS and self._standable(robot[None, :])[0]:
             self._adopt(t, k2, t2, self._partial)
-            self.stats.choices["give-way"] = self.stats.choices.get("give-way", 0) + 1
+            self._count_choice("give-way")
             return True
         return False
+
+    def _delayed(self, t: float, robot: NDArray, knots: NDArray, times: NDArray, steps: int) -> tuple[NDArray, NDArray]:
+        """The rest of a plan (``knots, times`` from ``_remaining``) after waiting ``steps`` steps where the
+        robot stands."""
+        return np.vstack([robot, knots]), np.concatenate([[t], times + steps * self.scenario.dt])
+
+    def _count_choice(self, name: str) -> None:
+        self.stats.choices[name] = self.stats.choices.get(name, 0) + 1
 
     def intent(self, t: float, robot: NDArray) -> tuple[NDArray, NDArray]:
         """The timed path this robot means to follow from ``robot`` at ``t``: the rest of its plan, or a
         hold where it stands if it has none."""
         if self._knots is None:
-            return np.asarray(robot, dtype=float).reshape(1, 2).copy(), np.array([float(t)])
+            return hold(robot, t)
         return self._remaining(t, np.asarray(robot, dtype=float))
 
     def announced(self, t: float, robot: NDArray, nxt: NDArray) -> tuple[NDArray, NDArray]:
@@ -536,8 +545,7 @@ class CheckAndReset:
             knots, times = self._remaining(t, robot)
             arrival = times[-1]
             for w in (1, 2, 4, 8):
-                k2 = np.vstack([robot, knots])
-                t2 = np.concatenate([[t], times + w * sc.dt])
+                k2, t2 = self._delayed(t, robot, knots, times, w)
                 if self._conflict_of(k2, t2, self._partial) > t2[-1] + _EPS:
                     options["wait"] = (w * sc.dt, k2, t2, self._partial)
                     break
@@ -557,10 +565,10 @@ class CheckAndReset:
             name, (cost, knots, times, partial) = min(options.items(), key=lambda kv: kv[1][0])
             if cost < self._check_cost:
                 self._adopt(t, knots, times, partial)
-                self.stats.choices[name] = self.stats.choices.get(name, 0) + 1
+                self._count_choice(name)
                 log.debug("t=%g: %s instead of a check (costs %.3g < %.3g)", t, name, cost, self._check_cost)
                 return True
-        self.stats.choices["check"] = self.stats.choices.get("check", 0) + 1
+        self._count_choice("check")
         return False
 
     def _replan(self, t: float, robot: NDArray) -> None:
@@ -697,11 +705,8 @@ class CheckAndReset:
 
     def _peer_step_clear(self, t: float, robot: NDArray, end: NDArray) -> bool:
         """Whether the straight step ``robot -> end`` over ``[t, t + dt]`` keeps clear of every other robot."""
-        knots, times = np.vstack([robot, end]), np.array([t, t + self.scenario.dt])
-        r = self.scenario.robot_radius
         t1 = t + self.scenario.dt
-        return all(first_contact(knots, times, p.knots, p.times, r + p.radius + PEER_MARGIN, t, t1) == np.inf
-                   for p in self.peers)
+        return self._peer_conflict(np.vstack([robot, end]), np.array([t, t1]), t, until=t1) == np.inf
 
     # -- the Policy interface ----------------------------------------------
 
