@@ -361,8 +361,10 @@ class CheckAndReset:
         to will stop; returns how many robots were marked where they are now (they will move on).
 
         A heuristic for the planner only (robots move): the exact timed test
-        is :meth:`_peer_conflict`. A disc this robot already stands in is
-        left out, or the plan could not start.
+        is :meth:`_peer_conflict`. A robot this one stands next to is marked
+        too (the planner attaches a start in a marked sub-cell to the nearest
+        free point); leaving it out had a robot plan straight through a robot
+        parked beside it, wait for it for ever, and never arrive.
         """
         r = self.scenario.robot_radius
         centers, radii = [], []
@@ -375,7 +377,7 @@ class CheckAndReset:
             if peer.yield_to:
                 spots.append(peer.knots[-1])  # where it stops: a lasting obstacle
             for c in spots:
-                if np.hypot(*(c - robot)) > r + peer.radius + 0.5 * self.planner.resolution + 1.0:
+                if np.hypot(*(c - robot)) >= r + peer.radius:
                     centers.append(c)
                     radii.append(r + peer.radius)
         if centers:
