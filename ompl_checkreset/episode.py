@@ -138,6 +138,25 @@ def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _L
     )
 
 
+def planner_config(planner: str | PlannerConfig, refuse_known_crashes: bool = True) -> PlannerConfig:
+    """The bridge's config for a registry name or a config; :class:`ConfigError` for a planner known to crash
+    (unless ``refuse_known_crashes`` is off: the benchmark's isolated workers record the crash)."""
+    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
+    if planner_spec(pconf.planner).crashes and refuse_known_crashes:
+        raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
+                          "choose another (see `ompl-checkreset planners`)")
+    return pconf
+
+
+def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig) -> None:
+    """Before any simulation: a goal the static map cuts off is bad input (:class:`ConfigError`), not a
+    step-limit run."""
+    if scenario.static_map is not None:
+        from ompl_checkreset.maps import check_connected
+
+        check_connected(scenario.blocked, start, goal, scenario.robot_radius, 0.5 * pconf.resolution)
+
+
 def make_policy(
     name: str,
     scenario: Scenario,
@@ -189,16 +208,8 @@ def run_episode(
         the metrics, with ``.trace`` holding the arrays per step.
     """
     wall0 = time.perf_counter()
-    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
-    if planner_spec(pconf.planner).crashes and refuse_known_crashes:
-        raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
-                          "choose another (see `ompl-checkreset planners`)")
-    if scenario.static_map is not None:
-        from ompl_checkreset.maps import check_connected
-
-        # Before any simulation: a disconnected map is bad input, not a step-limit run.
-        check_connected(scenario.blocked, scenario.start, scenario.goal, scenario.robot_radius,
-                        0.5 * pconf.resolution)
+    pconf = planner_config(planner, refuse_known_crashes)
+    check_reachable(scenario, scenario.start, scenario.goal, pconf)
     for w in scenario.warnings():
         log.warning(w)
     # One seed, separate streams: obstacle motion never depends on planning.
@@ -252,6 +263,7 @@ def episode_result(scenario: Scenario, pconf: PlannerConfig, pol, radii: np.ndar
     """The metrics of one robot's episode from its policy's counters and its trace (audited here)."""
     stats = pol.stats
     robot_arr, obstacle_arr = trace.robot, trace.obstacles
+    path_length = polyline_length(robot_arr)
     dt = scenario.dt
     # The audit: continuous time, on the straight segments between steps.
     collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, radii,
@@ -273,11 +285,11 @@ def episode_result(scenario: Scenario, pconf: PlannerConfig, pol, radii: np.ndar
         slowdowns=stats.choices.get("slow", 0),
         steps=steps,
         sim_time=steps * dt,
-        path_length=polyline_length(robot_arr),
+        path_length=path_length,
         straight_line=scenario.straight_line,
         planning_time_s=float(sum(stats.planning_times_s)),
         wall_time_s=wall_time_s,
-        cost=scenario.episode_cost(stats.checks, steps * dt, polyline_length(robot_arr), collisions),
+        cost=scenario.episode_cost(stats.checks, steps * dt, path_length, collisions),
         planner=pconf.planner,
         policy=pol.name,
         seed=scenario.seed,

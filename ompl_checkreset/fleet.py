@@ -25,6 +25,7 @@ A robot that reaches its goal parks there for the rest of the episode.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -34,15 +35,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.audit import count_robot_contacts
-from ompl_checkreset.episode import EpisodeResult, Outcome, _build_trace, _Log, episode_result, seen_steps
+from ompl_checkreset.episode import (
+    EpisodeResult,
+    Outcome,
+    _build_trace,
+    _Log,
+    check_reachable,
+    episode_result,
+    planner_config,
+    seen_steps,
+)
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.planning import PlannerConfig, planner_spec
+from ompl_checkreset.planning import PlannerConfig
 from ompl_checkreset.policies import CheckAndReset, CheckResetConfig
 from ompl_checkreset.policies.check_and_reset import PeerPath
 from ompl_checkreset.scenario import Scenario
 from ompl_checkreset.sensor import Observation, Sensor
 from ompl_checkreset.world import World
 from validity.trajectories import hold
+
+log = logging.getLogger(__name__)
 
 Pair = tuple[tuple[float, float], tuple[float, float]]
 
@@ -106,7 +118,7 @@ class FleetResult:
         comm_range: how far a shared check carries, cells.
         steps: steps simulated (until every robot arrived, or the step limit).
         wall_time_s: wall time of the whole episode.
-        dt: the step length; collision_penalty: the scenario's, charged per robot-robot contact too.
+        collision_penalty: the scenario's, charged per robot-robot contact too.
         checks_without_sharing: total checks of the same fleet, same seed,
             without sharing (``None`` unless measured: :func:`with_sharing_baseline`).
     """
@@ -117,7 +129,6 @@ class FleetResult:
     share: bool
     comm_range: float
     steps: int
-    dt: float
     collision_penalty: float
     wall_time_s: float = field(compare=False)
     checks_without_sharing: int | None = None
@@ -316,11 +327,8 @@ def _simulate(
     return _Run(scens, pols, list(sensors), world, logs, outcomes, walls, len(paths[0]) - 1, np.asarray(paths))
 
 
-def _configs(scenario: Scenario, planner, policy_config, refuse_known_crashes: bool):
-    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
-    if planner_spec(pconf.planner).crashes and refuse_known_crashes:
-        raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
-                          "choose another (see `ompl-checkreset planners`)")
+def _configs(planner, policy_config, refuse_known_crashes: bool) -> tuple[PlannerConfig, CheckResetConfig]:
+    pconf = planner_config(planner, refuse_known_crashes)
     config = policy_config if policy_config is not None else CheckResetConfig()
     if not isinstance(config, CheckResetConfig):
         raise ConfigError("policy_config", f"a fleet runs check-and-reset, which takes a CheckResetConfig, "
@@ -328,16 +336,15 @@ def _configs(scenario: Scenario, planner, policy_config, refuse_known_crashes: b
     return pconf, config
 
 
-def _check_maps(scenario: Scenario, pairs: Sequence[Pair], pconf: PlannerConfig) -> None:
-    if scenario.static_map is None:
-        return
-    from ompl_checkreset.maps import check_connected
-
+def _check_inputs(scenario: Scenario, pairs: Sequence[Pair], pconf: PlannerConfig) -> None:
+    """As ``run_episode`` does before simulating: every robot's goal reachable, advisories logged."""
     for i, (s, g) in enumerate(pairs):
         try:
-            check_connected(scenario.blocked, s, g, scenario.robot_radius, 0.5 * pconf.resolution)
+            check_reachable(scenario, s, g, pconf)
         except ConfigError as e:
             raise ConfigError("robots", f"robot {i}: {e.message}") from None
+    for w in scenario.warnings():
+        log.warning(w)
 
 
 def run_fleet(
@@ -368,13 +375,13 @@ def run_fleet(
     wall0 = time.perf_counter()
     if not (comm_range > 0):
         raise ConfigError("comm_range", f"must be > 0 cells (inf: unlimited), got {comm_range!r}")
-    pconf, config = _configs(scenario, planner, policy_config, refuse_known_crashes)
+    pconf, config = _configs(planner, policy_config, refuse_known_crashes)
     pairs = fleet_of(scenario, robots)
-    _check_maps(scenario, pairs, pconf)
+    _check_inputs(scenario, pairs, pconf)
     run = _simulate(scenario, pconf, config, pairs, range(len(pairs)), share, comm_range)
     events, per_robot = count_robot_contacts(run.paths, np.full(len(pairs), scenario.robot_radius))
     result = FleetResult(run.results(pconf), events, tuple(int(x) for x in per_robot), bool(share),
-                         float(comm_range), run.steps, scenario.dt, scenario.collision_penalty,
+                         float(comm_range), run.steps, scenario.collision_penalty,
                          time.perf_counter() - wall0)
     if recording is not None:
         from ompl_checkreset.recording import record_fleet
@@ -387,8 +394,8 @@ def run_fleet(
 def with_sharing_baseline(result: FleetResult, scenario: Scenario, planner: str | PlannerConfig = "RRTConnect",
                           *, policy_config: CheckResetConfig | None = None) -> FleetResult:
     """``result`` with ``checks_without_sharing`` measured: the same fleet and seed, sharing off."""
-    alone = run_fleet(scenario, planner, robots=len(result.robots), share=False, policy_config=policy_config)
-    return dataclasses.replace(result, checks_without_sharing=alone.checks)
+    unshared = run_fleet(scenario, planner, robots=len(result.robots), share=False, policy_config=policy_config)
+    return dataclasses.replace(result, checks_without_sharing=unshared.checks)
 
 
 def run_alone(
@@ -399,9 +406,9 @@ def run_alone(
     policy_config: CheckResetConfig | None = None,
 ) -> tuple[EpisodeResult, ...]:
     """Each robot of the fleet in the same world with no other robot (same seed streams as in the fleet)."""
-    pconf, config = _configs(scenario, planner, policy_config, True)
+    pconf, config = _configs(planner, policy_config, True)
     pairs = fleet_of(scenario, robots)
-    _check_maps(scenario, pairs, pconf)
+    _check_inputs(scenario, pairs, pconf)
     out = []
     for i in range(len(pairs)):
         out.extend(_simulate(scenario, pconf, config, pairs, [i], False, math.inf).results(pconf))
