@@ -175,17 +175,7 @@ class Scenario:
             m.setflags(write=False)
             fix("static_map", m)
         for name in ("start", "goal"):
-            p = as_point(name, getattr(self, name))
-            fix(name, p)
-            r = self.robot_radius
-            if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
-                raise ConfigError(
-                    name,
-                    f"must keep the robot (radius {r:g}) inside x in [{r:g}, {self.width - r:g}], "
-                    f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
-                )
-            if discs_hit_static([p], r, self.blocked)[0]:
-                raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+            fix(name, self._robot_position(name, getattr(self, name)))
         for name in ("obstacle_radius_range", "obstacle_speed_range"):
             v = getattr(self, name)
             if v is not None:
@@ -214,6 +204,20 @@ class Scenario:
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
 
+    def _robot_position(self, name: str, value: Any) -> tuple[float, float]:
+        """``value`` as a robot centre that keeps the robot inside the map and off static cells."""
+        p = as_point(name, value)
+        r = self.robot_radius
+        if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
+            raise ConfigError(
+                name,
+                f"must keep the robot (radius {r:g}) inside x in [{r:g}, {self.width - r:g}], "
+                f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
+            )
+        if discs_hit_static([p], r, self.blocked)[0]:
+            raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+        return p
+
     def _check_robots(self, robots: Any) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
         """Validate the fleet: starts and goals inside the map and free, apart enough from each other."""
         try:
@@ -237,15 +241,8 @@ class Scenario:
                     pair = ()
                 if len(pair) != 2:
                     raise ConfigError("robots", f"robot {i} must be a (start, goal) pair, got {item!r}")
-            pts = tuple(as_point(f"robots[{i}].{w}", p) for w, p in zip(("start", "goal"), pair, strict=True))
-            for w, p in zip(("start", "goal"), pts, strict=True):
-                if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
-                    raise ConfigError(f"robots[{i}].{w}", f"must keep the robot (radius {r:g}) inside the map, "
-                                      f"got ({p[0]:g}, {p[1]:g})")
-                if discs_hit_static([p], r, self.blocked)[0]:
-                    raise ConfigError(f"robots[{i}].{w}",
-                                      f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
-            out.append(pts)
+            out.append(tuple(self._robot_position(f"robots[{i}].{w}", p)
+                             for w, p in zip(("start", "goal"), pair, strict=True)))
         # Robots must not start in contact, and a robot parked at its goal must leave
         # every other goal reachable: goals at least two radii plus two tolerances apart.
         need = {"start": 2 * r, "goal": 2 * r + 2 * self.goal_tolerance}
