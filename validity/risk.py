@@ -43,7 +43,9 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import i0e, i1e
+
+# scipy.special (0.2 s to import) is imported by the functions that need it: importing
+# this module, and with it the whole package, stays cheap.
 
 # Chernoff parameters l (for a unit step); 256 points, ratio 1.05 between neighbours
 # (the minimum is flat: the loss against the exact minimum is about 1e-3 relative).
@@ -61,6 +63,8 @@ _tables: dict[float, NDArray[np.float64]] = {}
 
 
 def _log_i0(z: NDArray) -> NDArray:
+    from scipy.special import i0e
+
     return np.log(i0e(z)) + z
 
 
@@ -68,6 +72,8 @@ def _inverse_log_i0_tangents() -> tuple[NDArray[np.float64], NDArray[np.float64]
     """``(z_k, slope_k)``: ``h(z_k) = y_k = k * _DY`` and ``1 / h'(z_k)``, ``h = log I_0``."""
     global _tangents
     if _tangents is None:
+        from scipy.special import i0e, i1e
+
         y = np.arange(1, round(_Y_MAX / _DY) + 2) * _DY
         z = y + 2.0 * np.sqrt(y) + 1.0  # h(z) >= y here; Newton on a convex h stays above the root
         assert np.all(_log_i0(z) >= y)

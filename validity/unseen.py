@@ -51,7 +51,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import binary_dilation, distance_transform_edt, minimum_filter
 
 from validity.footprints import Footprints
 
@@ -62,6 +61,8 @@ _MIN_SPEED = 1e-6
 
 def _grid_geodesic(sources: NDArray[np.bool_], passable: NDArray[np.bool_]) -> NDArray[np.float64]:
     """Steps of the shortest 8-connected path from any source through passable cells (``inf``: none)."""
+    from scipy.ndimage import binary_dilation
+
     out = np.full(sources.shape, np.inf)
     frontier = sources & passable
     reached = frontier.copy()
@@ -77,6 +78,8 @@ def _grid_geodesic(sources: NDArray[np.bool_], passable: NDArray[np.bool_]) -> N
 
 def _disc_minimum(values: NDArray[np.float64], radius: float) -> NDArray[np.float64]:
     """Minimum over the cells whose centres are within ``radius`` (in cells) of each cell's centre."""
+    from scipy.ndimage import minimum_filter
+
     r = int(math.floor(radius))
     yy, xx = np.mgrid[-r:r + 1, -r:r + 1]
     return minimum_filter(values, footprint=(yy * yy + xx * xx) <= radius * radius, mode="constant",
@@ -159,6 +162,8 @@ class UnseenRegion:
         if grid.all():
             out[r0:r1, c0:c1] = np.inf
         else:
+            from scipy.ndimage import distance_transform_edt
+
             h = 1.0 / self.cells_per_unit
             d = distance_transform_edt(grid)[pad[0][0]:pad[0][0] + cleared.shape[0],
                                              pad[1][0]:pad[1][0] + cleared.shape[1]] * h
