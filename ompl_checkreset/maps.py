@@ -10,6 +10,9 @@ See ``docs/maps.md``.
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import inspect
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,10 +34,6 @@ MOVINGAI_BLOCKED = "@OTW"
 ROS_MODES = ("trinary", "scale", "raw")
 ROS_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 MAP_SUFFIXES = (".map", ".yaml", ".yml")
-# The check-and-reset policy's default planning raster (CheckResetConfig.cells_per_unit)
-# and the reach of planning.attach_point.
-CELLS_PER_UNIT = 2
-ATTACH_REACH = 3.0
 _SCEN_FIELDS = "bucket, map, map width, map height, start x, start y, goal x, goal y, optimal length"
 _EIGHT = np.ones((3, 3), dtype=bool)
 
@@ -496,8 +495,52 @@ def rooms(
 # -- endpoints and connectivity -------------------------------------------------------
 
 
-def min_passage_width(robot_radius: float = 0.5, margin: float = 0.125, cells_per_unit: int = CELLS_PER_UNIT) -> int:
-    """Narrowest straight corridor (whole cells between blocked cells) the planner's raster leaves open."""
+@dataclass(frozen=True)
+class PlannerDefaults:
+    """The planner's defaults that shape the free space it sees in a static map.
+
+    Attributes:
+        margin: the static raster's margin, cells: half the default motion-checking
+            step (``PlannerConfig.resolution``), as the check-and-reset loop uses it.
+        cells_per_unit: sub-cells per cell of the planning raster (``CheckResetConfig.cells_per_unit``).
+        attach_reach: how far ``planning.attach_point`` looks for room around a start or goal, cells.
+    """
+
+    margin: float
+    cells_per_unit: int
+    attach_reach: float
+
+
+@functools.cache
+def planner_defaults() -> PlannerDefaults:
+    """The defaults, read from the modules that define them (which import OMPL: this module
+    does not, so they are read on the first call that needs one)."""
+    from ompl_checkreset.planning import PlannerConfig, attach_point
+    from ompl_checkreset.policies import CheckResetConfig
+
+    def default(cls: type, name: str) -> Any:
+        return next(f.default for f in dataclasses.fields(cls) if f.name == name)
+
+    return PlannerDefaults(
+        margin=0.5 * default(PlannerConfig, "resolution"),
+        cells_per_unit=default(CheckResetConfig, "cells_per_unit"),
+        attach_reach=inspect.signature(attach_point).parameters["reach"].default,
+    )
+
+
+def _defaults(margin: float | None, cells_per_unit: int | None) -> tuple[float, int]:
+    d = planner_defaults() if margin is None or cells_per_unit is None else None
+    return (d.margin if margin is None else margin), (d.cells_per_unit if cells_per_unit is None else cells_per_unit)
+
+
+def min_passage_width(
+    robot_radius: float = 0.5, margin: float | None = None, cells_per_unit: int | None = None
+) -> int:
+    """Narrowest straight corridor (whole cells between blocked cells) the planner's raster leaves open.
+
+    ``margin`` and ``cells_per_unit``: ``None`` for the planner's (:func:`planner_defaults`).
+    """
+    margin, cells_per_unit = _defaults(margin, cells_per_unit)
     reach = robot_radius + margin
     k = cells_per_unit
     first = math.ceil(reach * k - 1e-12) / k  # first sub-cell edge at least `reach` from the left wall
@@ -551,9 +594,9 @@ def _label(free: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
 def default_endpoints(
     blocked: NDArray[np.bool_],
     robot_radius: float = 0.5,
-    margin: float = 0.125,
+    margin: float | None = None,
     *,
-    cells_per_unit: int = CELLS_PER_UNIT,
+    cells_per_unit: int | None = None,
 ) -> tuple[Point, Point]:
     """Start and goal cell centres near the corners ``(0, 0)`` and ``(width, height)``, connected for the robot.
 
@@ -561,9 +604,10 @@ def default_endpoints(
     free cell centres, the largest (ties: the first in row-major order) is
     used; the start is its cell centre nearest ``(0, 0)``, the goal its other
     cell centre nearest ``(width, height)`` (ties: smaller y, then smaller x).
+    ``margin`` and ``cells_per_unit``: ``None`` for the planner's (:func:`planner_defaults`).
     """
     b = _as_map(blocked)
-    r, margin, k = _check_robot(robot_radius, margin, cells_per_unit)
+    r, margin, k = _check_robot(robot_radius, *_defaults(margin, cells_per_unit))
     h, w = b.shape
     labels, n = _label(_planning_free(b, r, margin, k))
     xs, ys = np.arange(w) + 0.5, np.arange(h) + 0.5
@@ -589,21 +633,21 @@ def default_endpoints(
 
 
 def _components_at(
-    labels: NDArray[np.int32], blocked: NDArray[np.bool_], p: Point, r: float, k: int
+    labels: NDArray[np.int32], blocked: NDArray[np.bool_], p: Point, r: float, k: int, reach: float
 ) -> set[int]:
     """Components the planner can start from at ``p``: its sub-cell's, or, when that
-    one is blocked, those of free sub-cells within ATTACH_REACH joined to ``p`` by
+    one is blocked, those of free sub-cells within ``reach`` joined to ``p`` by
     an exactly valid straight motion (as ``planning.attach_point`` does)."""
     h, w = blocked.shape
     row, col = int(_sub_index(p[1], h, r, k)), int(_sub_index(p[0], w, r, k))
     if labels[row, col]:
         return {int(labels[row, col])}
-    r0, r1 = max(0, math.floor((p[1] - ATTACH_REACH) * k)), min(h * k, math.ceil((p[1] + ATTACH_REACH) * k) + 1)
-    c0, c1 = max(0, math.floor((p[0] - ATTACH_REACH) * k)), min(w * k, math.ceil((p[0] + ATTACH_REACH) * k) + 1)
+    r0, r1 = max(0, math.floor((p[1] - reach) * k)), min(h * k, math.ceil((p[1] + reach) * k) + 1)
+    c0, c1 = max(0, math.floor((p[0] - reach) * k)), min(w * k, math.ceil((p[0] + reach) * k) + 1)
     window = labels[r0:r1, c0:c1]
     cy = (np.arange(r0, r1) + 0.5) / k
     cx = (np.arange(c0, c1) + 0.5) / k
-    near = (window > 0) & ((cy[:, None] - p[1]) ** 2 + (cx[None, :] - p[0]) ** 2 <= ATTACH_REACH**2)
+    near = (window > 0) & ((cy[:, None] - p[1]) ** 2 + (cx[None, :] - p[0]) ** 2 <= reach**2)
     ii, jj = np.nonzero(near)
     if ii.size == 0:
         return set()
@@ -622,19 +666,23 @@ def check_connected(
     start: ArrayLike,
     goal: ArrayLike,
     robot_radius: float = 0.5,
-    margin: float = 0.125,
+    margin: float | None = None,
     *,
-    cells_per_unit: int = CELLS_PER_UNIT,
+    cells_per_unit: int | None = None,
+    attach_reach: float | None = None,
 ) -> None:
     """Raise :class:`ConfigError` unless the robot can get from ``start`` to ``goal`` through the static map.
 
     Uses the planner's view: the free sub-cells of ``static_raster(blocked,
     robot_radius, cells_per_unit, margin)`` inside the bounds ``[r, side - r]``,
     8-connected. Field ``"start"`` / ``"goal"`` when an endpoint itself is
-    blocked or has no room, ``"map"`` when they are not connected.
+    blocked or has no room, ``"map"`` when they are not connected. ``margin``,
+    ``cells_per_unit`` and ``attach_reach`` (how far from an endpoint the planner
+    looks for room): ``None`` for the planner's (:func:`planner_defaults`).
     """
     b = _as_map(blocked)
-    r, margin, k = _check_robot(robot_radius, margin, cells_per_unit)
+    r, margin, k = _check_robot(robot_radius, *_defaults(margin, cells_per_unit))
+    reach = planner_defaults().attach_reach if attach_reach is None else attach_reach
     h, w = b.shape
     pts = {"start": as_point("start", start), "goal": as_point("goal", goal)}
     for name, (x, y) in pts.items():
@@ -652,11 +700,11 @@ def check_connected(
     labels, _ = _label(_planning_free(b, r, margin, k))
     found = {}
     for name, p in pts.items():
-        found[name] = _components_at(labels, b, p, r, k)
+        found[name] = _components_at(labels, b, p, r, k, reach)
         if not found[name]:
             raise ConfigError(
                 name,
-                f"({p[0]:g}, {p[1]:g}) has no room for the planner: no free planning cell within {ATTACH_REACH:g} "
+                f"({p[0]:g}, {p[1]:g}) has no room for the planner: no free planning cell within {reach:g} "
                 f"cells in a straight line (robot radius {r:g}, planning margin {margin:g})",
             )
     if not found["start"] & found["goal"]:

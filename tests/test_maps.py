@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import shutil
 import time
 from collections import deque
@@ -592,6 +593,38 @@ def test_check_connected_no_room_for_the_planner():
     assert "no room" in str(err)
 
 
+def test_planner_defaults_are_the_planners_own():
+    from ompl_checkreset.maps import planner_defaults
+    from ompl_checkreset.planning import attach_point
+    from ompl_checkreset.policies import CheckResetConfig
+
+    d = planner_defaults()
+    assert d.margin == 0.5 * PlannerConfig().resolution == 0.125
+    assert d.cells_per_unit == CheckResetConfig().cells_per_unit == 2
+    assert d.attach_reach == inspect.signature(attach_point).parameters["reach"].default == 3.0
+
+
+def test_planning_parameters_can_be_given():
+    assert min_passage_width(0.5, 0.125, 2) == min_passage_width() == 3
+    assert min_passage_width(0.5, margin=0.0) == 2
+    # A finer raster opens the 2-wide corridors of test_default_endpoints_without_room.
+    m = np.ones((10, 12), dtype=bool)
+    m[2:8, 1:3] = m[2:4, 1:11] = False
+    config_error("map", default_endpoints, m)
+    start, goal = default_endpoints(m, margin=0.0, cells_per_unit=4)
+    assert start == (1.5, 2.5) and goal[0] > 8
+    check_connected(m, start, goal, margin=0.0, cells_per_unit=4)
+    config_error("goal", check_connected, m, start, goal)  # no room at the default margin
+    # The wall-touching start of test_check_connected_attaches_an_endpoint_touching_a_wall
+    # needs the attach step: without its reach it has no room.
+    m = np.zeros((10, 10), dtype=bool)
+    m[:, 2] = True
+    m[6:9, 2] = False
+    check_connected(m, (1.5, 1.5), (8.5, 1.5), attach_reach=1.0)
+    assert "within 0.1 cells" in str(config_error("start", check_connected, m, (1.5, 1.5), (8.5, 1.5),
+                                                  attach_reach=0.1))
+
+
 def test_check_connected_diagonal_contact_counts_as_connected():
     # Two regions of the planning raster that touch only at a sub-cell corner: OMPL's
     # motion check (points 0.25 apart) cuts such corners, so the planner gets through
@@ -625,7 +658,7 @@ def test_check_connected_agrees_with_an_independent_flood_fill(seed, density):
     if connected:
         check_connected(m, start, goal)
     else:
-        config_error("map", check_connected, m, start, goal)
+        config_error("goal", check_connected, m, start, goal)  # no room at the default margin
 
 
 @settings(max_examples=30, deadline=None)
