@@ -66,24 +66,27 @@ def _crosses_open_square(ax, ay, bx, by, cx, cy):
 
 
 def _in_bounds(points: NDArray, radius: float, shape_rc: tuple[int, int]) -> NDArray[np.bool_]:
+    """(...,) whether discs of ``radius`` centred at ``points`` (..., 2) lie within the map's box."""
     h, w = shape_rc
-    x, y = points[:, 0], points[:, 1]
+    x, y = points[..., 0], points[..., 1]
     return (x >= radius) & (y >= radius) & (x <= w - radius) & (y <= h - radius)
 
 
 def segments_hit_static(
-    p0: ArrayLike, p1: ArrayLike, radius: float, blocked: NDArray[np.bool_]
+    p0: ArrayLike, p1: ArrayLike, radius: float, blocked: NDArray[np.bool_], *, any_blocked: bool | None = None
 ) -> NDArray[np.bool_]:
     """(M,) whether a disc of ``radius`` swept from ``p0[i]`` to ``p1[i]`` collides with the map.
 
     Exact: blocked cells by segment-to-square distance, the border by the
-    endpoints (the free box is convex).
+    endpoints (the free box is convex). ``any_blocked``: ``blocked.any()``
+    if the caller knows it (a map without blocked cells is then not scanned);
+    ``None`` scans it.
     """
     a = np.asarray(p0, dtype=float).reshape(-1, 2)
     b = np.asarray(p1, dtype=float).reshape(-1, 2)
     h, w = blocked.shape
     hit = ~(_in_bounds(a, radius, (h, w)) & _in_bounds(b, radius, (h, w)))
-    if not blocked.any() or len(a) == 0:
+    if len(a) == 0 or not (blocked.any() if any_blocked is None else any_blocked):
         return hit
     pa, pb, owner = _split_long(a, b, 1.0)
     lo_x = np.floor(np.minimum(pa[:, 0], pb[:, 0]) - radius).astype(int)
@@ -113,10 +116,13 @@ def segments_hit_static(
     return hit
 
 
-def discs_hit_static(points: ArrayLike, radius: float, blocked: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """(M,) whether discs of ``radius`` centred at ``points`` collide with the map."""
+def discs_hit_static(
+    points: ArrayLike, radius: float, blocked: NDArray[np.bool_], *, any_blocked: bool | None = None
+) -> NDArray[np.bool_]:
+    """(M,) whether discs of ``radius`` centred at ``points`` collide with the map (``any_blocked``:
+    as for :func:`segments_hit_static`)."""
     p = np.asarray(points, dtype=float).reshape(-1, 2)
-    return segments_hit_static(p, p, radius, blocked)
+    return segments_hit_static(p, p, radius, blocked, any_blocked=any_blocked)
 
 
 def static_raster(

@@ -19,6 +19,16 @@ _DIRECTIONS = np.array(
 )
 _DIRECTIONS[5:] /= np.sqrt(2.0)
 
+# For a 9-bit mask of valid moves (bit d: move d is valid): how many are valid, and the index of the
+# j-th valid one (a table lookup instead of a cumulative sum per obstacle and step).
+_MASK_BITS = (np.arange(512)[:, None] >> np.arange(9)) & 1
+_MASK_COUNT = _MASK_BITS.sum(axis=1)
+_MASK_PICK = np.zeros((512, 9), dtype=np.intp)
+for _m in range(512):
+    _idx = np.flatnonzero(_MASK_BITS[_m])
+    _MASK_PICK[_m, : len(_idx)] = _idx
+del _m, _idx
+
 
 def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float | None = None) -> NDArray[np.float64]:
     """(N, 2) initial obstacle centres: uniform over free space, clear of every start and goal.
@@ -74,9 +84,17 @@ class World:
         angle = rng.uniform(0.0, 2.0 * np.pi, n)
         # Bounce: constant velocity at the speed bound, random heading.
         self.velocities = np.column_stack([np.cos(angle), np.sin(angle)]) * self.speeds[:, None]
+        # Fixed for the episode: whether the map has any blocked cell (without, validity is the
+        # free box alone and no step scans the map), and each obstacle's 9 random-walk moves.
+        self._blocked = scenario.blocked
+        self._has_map = bool(self._blocked.any())
+        self._moves = _DIRECTIONS[None, :, :] * (self.speeds * scenario.dt)[:, None, None]  # (N, 9, 2)
+        self._rows = np.arange(n)
+        h, w = self._blocked.shape
+        self._box_hi = np.array([w - self._wall_radius, h - self._wall_radius])
 
     def _valid(self, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
-        return ~segments_hit_static(p0, p1, self._wall_radius, self.scenario.blocked)
+        return ~segments_hit_static(p0, p1, self._wall_radius, self._blocked, any_blocked=self._has_map)
 
     def step(self) -> NDArray[np.float64]:
         """Advance by ``dt``; returns the new (N, 2) positions (also in ``self.positions``)."""
@@ -88,14 +106,22 @@ class World:
             return p
         if self.scenario.obstacle_motion == "random-walk":
             # Uniform over the valid moves among the 9 (staying is always valid).
-            steps = _DIRECTIONS[None, :, :] * (self.speeds * dt)[:, None, None]  # (N, 9, 2)
-            cand = p[:, None, :] + steps
-            valid = self._valid(np.repeat(p, 9, axis=0), cand.reshape(-1, 2)).reshape(n, 9)
+            cand = p[:, None, :] + self._moves
+            if self._has_map:
+                valid = self._valid(np.repeat(p, 9, axis=0), cand.reshape(-1, 2)).reshape(n, 9)
+            else:
+                # What segments_hit_static decides without a map: both ends within the free box
+                # (the comparisons of geometry._in_bounds, per coordinate).
+                r = self._wall_radius
+                inside = (cand >= r) & (cand <= self._box_hi)
+                here = (p >= r) & (p <= self._box_hi)
+                valid = inside[..., 0] & inside[..., 1] & (here[:, 0] & here[:, 1])[:, None]
             valid[:, 0] = True
             # The j-th valid move with j uniform in [0, count): one draw per obstacle.
-            j = np.floor(self._rng.random(n) * valid.sum(axis=1)).astype(int)
-            pick = np.argmax(np.cumsum(valid, axis=1) > j[:, None], axis=1)
-            new = cand[np.arange(n), pick]
+            bits = np.packbits(valid, axis=1, bitorder="little")
+            mask = bits[:, 0] | (bits[:, 1].astype(np.intp) << 8)
+            j = np.floor(self._rng.random(n) * _MASK_COUNT[mask]).astype(int)
+            new = cand[self._rows, _MASK_PICK[mask, j]]
         else:
             new = p + self.velocities * dt
             ok = self._valid(p, new)
@@ -111,7 +137,11 @@ class World:
                 else:
                     self.velocities[i] = -self.velocities[i]
                     new[i] = p[i]
-        assert not discs_hit_static(new, self._wall_radius, self.scenario.blocked).any()
+        # Every new position is the end of a motion found valid (its end tested exactly for the free
+        # box) or the old one, so without a map it is valid by construction. With one, the swept test
+        # measures the end as p + 1.0 * (q - p), which may differ from q in the last bit: test q itself.
+        if self._has_map:
+            assert not discs_hit_static(new, self._wall_radius, self._blocked, any_blocked=True).any()
         self.positions = new
         self.steps += 1
         return new
