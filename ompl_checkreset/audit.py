@@ -14,6 +14,16 @@ from numpy.typing import NDArray
 from ompl_checkreset.geometry import segments_hit_static
 
 
+def _closest_distance(d0: NDArray, dd: NDArray) -> NDArray[np.float64]:
+    """(...,) minimum over s in [0, 1] of ``|d0 + s dd|``; ``d0``, ``dd``: (..., 2)."""
+    ll = np.sum(dd * dd, axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(ll > 0, -np.sum(d0 * dd, axis=-1) / ll, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    q = d0 + s[..., None] * dd
+    return np.hypot(q[..., 0], q[..., 1])
+
+
 def min_separation(robot0: NDArray, robot1: NDArray, obs0: NDArray, obs1: NDArray) -> NDArray[np.float64]:
     """(N,) minimum centre distance between the robot and each obstacle over one step.
 
@@ -24,11 +34,28 @@ def min_separation(robot0: NDArray, robot1: NDArray, obs0: NDArray, obs1: NDArra
     dd = (np.asarray(robot1, float) - np.asarray(robot0, float))[None, :] - (
         np.asarray(obs1, float) - np.asarray(obs0, float)
     )
-    ll = np.sum(dd * dd, axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(ll > 0, -np.sum(d0 * dd, axis=1) / ll, 0.0)
-    s = np.clip(s, 0.0, 1.0)
-    return np.hypot(*(d0 + s[:, None] * dd).T)
+    return _closest_distance(d0, dd)
+
+
+def trace_min_separations(robot: NDArray, obstacles: NDArray) -> NDArray[np.float64]:
+    """(T, N) :func:`min_separation` of every step of a trace at once (the same values, bit for bit).
+
+    ``robot``: (T+1, 2); ``obstacles``: (T+1, N, 2).
+    """
+    robot = np.asarray(robot, float)
+    obstacles = np.asarray(obstacles, float)
+    steps, n = len(robot) - 1, obstacles.shape[1]
+    out = np.empty((max(steps, 0), n))
+    # In chunks of steps, so that a long trace with many obstacles needs little memory.
+    chunk = max(1, (1 << 18) // max(n, 1))
+    for k0 in range(0, steps, chunk):
+        k1 = min(steps, k0 + chunk)
+        r0, r1 = robot[k0:k1], robot[k0 + 1 : k1 + 1]
+        o0, o1 = obstacles[k0:k1], obstacles[k0 + 1 : k1 + 1]
+        d0 = r0[:, None, :] - o0
+        dd = (r1 - r0)[:, None, :] - (o1 - o0)
+        out[k0:k1] = _closest_distance(d0, dd)
+    return out
 
 
 def step_contacts(
@@ -47,6 +74,24 @@ def step_contacts(
     return touching, static
 
 
+def trace_contacts(
+    robot: NDArray, obstacles: NDArray, robot_radius: float, obstacle_radii: NDArray, blocked: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """(T, N+1) :func:`step_contacts` of every step at once: column ``i < N`` contact with obstacle
+    ``i``, the last column with the static map."""
+    robot = np.asarray(robot, float).reshape(-1, 2)
+    obstacles = np.asarray(obstacles, float)
+    steps = len(robot) - 1
+    n = obstacles.shape[1] if obstacles.ndim == 3 else 0
+    now = np.zeros((max(steps, 0), n + 1), dtype=bool)
+    if steps <= 0:
+        return now
+    if n:
+        now[:, :n] = trace_min_separations(robot, obstacles) < robot_radius + np.asarray(obstacle_radii, float)
+    now[:, n] = segments_hit_static(robot[:-1], robot[1:], robot_radius, blocked)
+    return now
+
+
 def count_collisions(
     robot: NDArray, obstacles: NDArray, robot_radius: float, obstacle_radii: NDArray, blocked: NDArray[np.bool_]
 ) -> tuple[int, NDArray[np.int64]]:
@@ -56,20 +101,11 @@ def count_collisions(
     of a contact with one obstacle (or with the static map): a contact during
     step k that was not there during step k-1.
     """
-    n = obstacles.shape[1]
-    prev = np.zeros(n + 1, dtype=bool)
-    events = 0
-    bad_steps = []
-    for k in range(len(robot) - 1):
-        touch, static = step_contacts(
-            robot[k], robot[k + 1], obstacles[k], obstacles[k + 1], robot_radius, obstacle_radii, blocked
-        )
-        now = np.append(touch, static)
-        events += int(np.sum(now & ~prev))
-        if now.any():
-            bad_steps.append(k)
-        prev = now
-    return events, np.asarray(bad_steps, dtype=np.int64)
+    now = trace_contacts(robot, obstacles, robot_radius, obstacle_radii, blocked)
+    if len(now) == 0:
+        return 0, np.empty(0, dtype=np.int64)
+    events = int(now[0].sum()) + int(np.sum(now[1:] & ~now[:-1]))
+    return events, np.flatnonzero(now.any(axis=1)).astype(np.int64)
 
 
 def count_robot_contacts(paths: NDArray, radii: NDArray) -> tuple[int, NDArray[np.int64]]:
