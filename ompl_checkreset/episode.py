@@ -1,141 +1,35 @@
-"""The episode runner: steps world and policy, audits every step, returns result and trace."""
+"""One robot's episode: ``run_episode``, the one-robot case of the simulation core.
+
+The core (:mod:`ompl_checkreset.simulation`) steps world and policy, guards
+the speed, tests the goal, logs the trace and audits it; this module
+resolves the planner and the policy by name, checks the goal is reachable,
+and records the episode when asked.
+"""
 
 from __future__ import annotations
 
-import enum
 import logging
-import math
-import time
-from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ompl_checkreset.audit import count_collisions
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.path import polyline_length
 from ompl_checkreset.planning import PlannerConfig, planner_spec
-from ompl_checkreset.policies import POLICIES, CheckAndReset, CheckResetConfig
+from ompl_checkreset.policies import make_policy, policy_config_for
+from ompl_checkreset.results import EpisodeResult, Outcome, episode_result
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.sensor import Sensor
-from ompl_checkreset.trace import Trace
-from ompl_checkreset.world import World
+from ompl_checkreset.simulation import Recorder, Simulation, seen_steps
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+    from ompl_checkreset.policies import CheckResetConfig
+    from ompl_checkreset.policies.distance_propagation import DistancePropagationConfig
 
 log = logging.getLogger(__name__)
 
-
-class Outcome(enum.Enum):
-    """How an episode ended."""
-
-    REACHED = "reached"
-    STEP_LIMIT = "step_limit"
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """Metrics of one episode (and its trace).
-
-    Attributes:
-        outcome: reached the goal or hit the step limit.
-        collisions: contact onsets found by the continuous-time audit.
-        checks: checks taken (the initial survey is not one).
-        replans: planner calls that could adopt a plan (after checks, or after a fallback).
-        failed_plans: replans that found no plan.
-        fallback_steps: steps taken by the fallback motion.
-        early_checks: checks the Kalman early warning added (counted in ``checks`` too).
-        detours, waits, slowdowns: times a check was due and the loop took
-            that alternative instead (``CheckResetConfig.check_cost``).
-        unsafe_steps: fallback steps on which no candidate step was provably
-            safe (the robot was cornered; the guarantee lapsed for that step).
-        steps, sim_time: steps run and simulated time.
-        path_length: distance the robot travelled, cells.
-        straight_line: start-goal distance, cells.
-        planning_time_s: total solve wall time; ``planning_times_s`` per call.
-        wall_time_s: wall time of the whole episode.
-        cost: the scenario's cost model applied to checks, time, path and collisions.
-    """
-
-    outcome: Outcome
-    collisions: int
-    checks: int
-    replans: int
-    failed_plans: int
-    fallback_steps: int
-    unsafe_steps: int
-    early_checks: int
-    detours: int
-    waits: int
-    slowdowns: int
-    steps: int
-    sim_time: float
-    path_length: float
-    straight_line: float
-    planning_time_s: float = field(compare=False)
-    wall_time_s: float = field(compare=False)
-    cost: float
-    planner: str
-    policy: str
-    seed: int
-    scenario: str
-    planning_times_s: tuple[float, ...] = field(repr=False, default=(), compare=False)
-    trace: Trace | None = field(repr=False, default=None, compare=False)
-
-    @property
-    def reached_goal(self) -> bool:
-        return self.outcome is Outcome.REACHED
-
-    def summary(self) -> dict:
-        """The JSON summary: plain values, no trace."""
-        d = {k: v for k, v in asdict(self).items() if k not in ("trace", "planning_times_s", "outcome")}
-        d = {"reached_goal": self.reached_goal, "outcome": self.outcome.value, **d}
-        return d
-
-
-@dataclass
-class _Log:
-    """What the runner accumulates per step (robot and obstacles per instant, sightings per step)."""
-
-    robots: list
-    obstacles: list
-    seen: list
-
-
-def seen_steps(last_seen: np.ndarray, dt: float) -> np.ndarray:
-    """(N,) step of each obstacle's last sighting from the policy's times (``nan``: never seen, -1)."""
-    return np.where(np.isnan(last_seen), -1, np.rint(np.nan_to_num(last_seen) / dt)).astype(np.int64)
-
-
-def _build_trace(scenario: Scenario, world: World, sensor: Sensor, pol, log_: _Log) -> Trace:
-    """The (possibly partial) trace from what the runner logged so far."""
-    dt = scenario.dt
-    plans = pol.stats.plans
-    robots = np.asarray(log_.robots)
-    n = len(world.positions)
-    offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
-    seen = np.asarray(log_.seen, dtype=np.int64).reshape(len(log_.seen), n)
-    seen = np.vstack([seen, seen[-1:] if len(seen) else np.zeros((1, n), dtype=np.int64)])
-    return Trace(
-        time=np.arange(len(robots)) * dt,
-        robot=robots,
-        obstacles=np.asarray(log_.obstacles).reshape(len(robots), -1, 2),
-        robot_radius=scenario.robot_radius,
-        obstacle_radius=world.radii.copy(),
-        robot_speed=scenario.robot_speed,
-        obstacle_speed=world.speeds.copy(),
-        dt=dt,
-        start=np.asarray(scenario.start, dtype=float),
-        goal=np.asarray(scenario.goal, dtype=float),
-        goal_tolerance=scenario.goal_tolerance,
-        checks=np.asarray([round(tc / dt) for tc in sensor.check_times], dtype=np.int64),
-        static_map=scenario.blocked.copy(),
-        plan_steps=np.asarray([round(p[0] / dt) for p in plans], dtype=np.int64),
-        plan_offsets=offsets,
-        plan_points=np.concatenate([p[1] for p in plans]) if plans else np.empty((0, 2)),
-        plan_times=np.concatenate([p[2] for p in plans]) if plans else np.empty(0),
-        seed=scenario.seed,
-        seen_step=seen,
-        footprint=scenario.footprint,
-        risk_eps=scenario.risk_eps if scenario.footprint == "risk" else float("nan"),
-    )
+__all__ = ["EpisodeResult", "Outcome", "check_reachable", "episode_result", "make_policy", "planner_config",
+           "run_episode", "seen_steps"]
 
 
 def planner_config(planner: str | PlannerConfig, refuse_known_crashes: bool = True) -> PlannerConfig:
@@ -157,35 +51,13 @@ def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig) -> No
         check_connected(scenario.blocked, start, goal, scenario.robot_radius, 0.5 * pconf.resolution)
 
 
-def make_policy(
-    name: str,
-    scenario: Scenario,
-    planner: PlannerConfig,
-    rng: np.random.Generator,
-    config=None,
-):
-    """The policy called ``name``."""
-    from ompl_checkreset.policies.distance_propagation import DistancePropagation, DistancePropagationConfig
-    from ompl_checkreset.policies.reference import PlanOnce, ReplanEveryStep
-
-    if name not in POLICIES:
-        raise ConfigError("policy", f"must be one of {', '.join(POLICIES)}, got {name!r}")
-    want = DistancePropagationConfig if name == "distance-propagation" else CheckResetConfig
-    if config is not None and not isinstance(config, want):
-        raise ConfigError("policy_config", f"policy {name} takes a {want.__name__}, got {type(config).__name__}")
-    if name == "distance-propagation":
-        return DistancePropagation(scenario, config or DistancePropagationConfig())
-    cls = {"check-and-reset": CheckAndReset, "plan-once": PlanOnce, "replan-every-step": ReplanEveryStep}[name]
-    return cls(scenario, planner, config or CheckResetConfig(), rng)
-
-
 def run_episode(
     scenario: Scenario,
     planner: str | PlannerConfig = "RRTConnect",
     policy: str = "check-and-reset",
     *,
-    policy_config=None,
-    recording=None,
+    policy_config: CheckResetConfig | DistancePropagationConfig | None = None,
+    recording: rr.RecordingStream | None = None,
     recording_prefix: str = "",
     refuse_known_crashes: bool = True,
 ) -> EpisodeResult:
@@ -207,93 +79,16 @@ def run_episode(
     Returns:
         the metrics, with ``.trace`` holding the arrays per step.
     """
-    wall0 = time.perf_counter()
     pconf = planner_config(planner, refuse_known_crashes)
     check_reachable(scenario, scenario.start, scenario.goal, pconf)
+    config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
     for w in scenario.warnings():
         log.warning(w)
-    # One seed, separate streams: obstacle motion never depends on planning.
-    world_seq, policy_seq = np.random.SeedSequence(scenario.seed).spawn(2)
-    world = World(scenario, np.random.default_rng(world_seq))
-    sensor = Sensor(world, scenario.sensor_range, line_of_sight=scenario.line_of_sight, blocked=scenario.blocked)
-    pol = make_policy(policy, scenario, pconf, np.random.default_rng(policy_seq), policy_config)
 
-    dt = scenario.dt
-    max_step = scenario.robot_speed * dt * (1 + 1e-9) + 1e-12
-    goal = np.asarray(scenario.goal, dtype=float)
-    robot = np.asarray(scenario.start, dtype=float)
-    log_ = _Log([robot.copy()], [world.positions.copy()], [])
-    outcome = Outcome.STEP_LIMIT
-    try:
-        if math.dist(robot, goal) <= scenario.goal_tolerance:
-            outcome = Outcome.REACHED
-        else:
-            pol.begin(0.0, robot, sensor)
-        for k in range(scenario.max_steps if outcome is not Outcome.REACHED else 0):
-            t = k * dt
-            nxt = np.asarray(pol.act(t, robot, sensor), dtype=float)
-            if math.dist(nxt, robot) > max_step:
-                raise RuntimeError(f"policy {pol.name} moved {math.dist(nxt, robot):.6g} cells in one step "
-                                   f"(limit {scenario.robot_speed * dt:g})")
-            last = getattr(pol, "last_seen", None)
-            # What the robot knew when it took step k: last sighting per obstacle (-1: never seen).
-            log_.seen.append(seen_steps(last, dt) if last is not None
-                             else np.full(len(world.positions), k, dtype=np.int64))
-            world.step()
-            robot = nxt
-            log_.robots.append(robot.copy())
-            log_.obstacles.append(world.positions.copy())
-            if math.dist(robot, goal) <= scenario.goal_tolerance:
-                outcome = Outcome.REACHED
-                break
-    finally:
-        trace = _build_trace(scenario, world, sensor, pol, log_)
-        if recording is not None:
-            # Imported here: the simulation core does not depend on rerun.
-            from ompl_checkreset.recording import record_trace
+    def factory(_i: int, sc: Scenario, rng: np.random.Generator) -> Any:
+        return make_policy(policy, sc, pconf, rng, config)
 
-            record_trace(trace, recording, prefix=recording_prefix, planning_times_s=pol.stats.planning_times_s,
-                         planning_steps=pol.stats.planning_steps, label=f"{pconf.planner} seed {scenario.seed}")
-
-    return episode_result(scenario, pconf, pol, world.radii, trace, outcome, time.perf_counter() - wall0)
-
-
-def episode_result(scenario: Scenario, pconf: PlannerConfig, pol, radii: np.ndarray, trace: Trace,
-                   outcome: Outcome, wall_time_s: float) -> EpisodeResult:
-    """The metrics of one robot's episode from its policy's counters and its trace (audited here)."""
-    stats = pol.stats
-    robot_arr, obstacle_arr = trace.robot, trace.obstacles
-    path_length = polyline_length(robot_arr)
-    dt = scenario.dt
-    # The audit: continuous time, on the straight segments between steps.
-    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, radii,
-                                             scenario.blocked)
-    if collisions:
-        log.warning("%d collision(s); contact during steps %s", collisions, bad_steps.tolist()[:20])
-    steps = trace.steps
-    return EpisodeResult(
-        outcome=outcome,
-        collisions=collisions,
-        checks=stats.checks,
-        replans=stats.replans,
-        failed_plans=stats.failed_plans,
-        fallback_steps=stats.fallback_steps,
-        unsafe_steps=stats.unsafe_steps,
-        early_checks=stats.early_checks,
-        detours=stats.choices.get("detour", 0),
-        waits=stats.choices.get("wait", 0),
-        slowdowns=stats.choices.get("slow", 0),
-        steps=steps,
-        sim_time=steps * dt,
-        path_length=path_length,
-        straight_line=scenario.straight_line,
-        planning_time_s=float(sum(stats.planning_times_s)),
-        wall_time_s=wall_time_s,
-        cost=scenario.episode_cost(stats.checks, steps * dt, path_length, collisions),
-        planner=pconf.planner,
-        policy=pol.name,
-        seed=scenario.seed,
-        scenario=scenario.name,
-        planning_times_s=tuple(stats.planning_times_s),
-        trace=trace,
-    )
+    observers = [Recorder(recording, prefix=recording_prefix, label=f"{pconf.planner} seed {scenario.seed}")] \
+        if recording is not None else []
+    sim = Simulation(scenario, factory, observers=observers, planner_name=pconf.planner, policy_name=policy)
+    return sim.run().result(0)

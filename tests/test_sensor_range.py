@@ -36,19 +36,19 @@ def test_a_limited_survey_sees_only_what_is_in_range():
     sc = ocr.preset("default", seed=3, sensor_range=120.0)
     pol, world = _policy_after_survey(sc)
     d = np.hypot(*(world.positions - np.asarray(sc.start)).T)
-    assert set(pol.seen_ids.tolist()) == set(np.flatnonzero(d <= 120.0).tolist())
-    assert 0 < len(pol.seen_ids) < sc.obstacle_count
+    assert set(pol.belief.seen_ids.tolist()) == set(np.flatnonzero(d <= 120.0).tolist())
+    assert 0 < len(pol.belief.seen_ids) < sc.obstacle_count
     # The never-seen obstacles are a region: not near the start at first, everywhere far away.
-    u = pol.unseen
-    assert u.active and u.count == sc.obstacle_count - len(pol.seen_ids)
+    u = pol.belief.unseen
+    assert u.active and u.count == sc.obstacle_count - len(pol.belief.seen_ids)
     assert not u.covers([sc.start], [0.0])[0]
     assert u.covers([sc.goal], [0.0])[0]
-    assert np.isnan(pol.last_seen[~np.isin(np.arange(sc.obstacle_count), pol.seen_ids)]).all()
+    assert np.isnan(pol.last_seen[~np.isin(np.arange(sc.obstacle_count), pol.belief.seen_ids)]).all()
 
 
 def test_an_unlimited_sensor_keeps_the_paper_premise():
     pol, _ = _policy_after_survey(ocr.preset("default", seed=3))
-    assert pol.unseen is None and len(pol.seen_ids) == 50
+    assert pol.belief.unseen is None and len(pol.belief.seen_ids) == 50
 
 
 def test_line_of_sight_hides_obstacles_behind_a_wall():

@@ -31,6 +31,10 @@ class PolicyStats:
     # (time, (M, 2) knots, (M,) times) for every plan that was adopted.
     plans: list[tuple[float, NDArray[np.float64], NDArray[np.float64]]] = field(default_factory=list)
 
+    def count(self, choice: str) -> None:
+        """Count one ``choice`` ("check", "wait", "slow", "detour", "give-way")."""
+        self.choices[choice] = self.choices.get(choice, 0) + 1
+
 
 class Policy(Protocol):
     """Decides the robot's motion one step at a time.
@@ -39,10 +43,19 @@ class Policy(Protocol):
     robot's position at ``t + dt``. The robot moves on the straight segment
     between the two; the runner refuses a step longer than ``robot_speed * dt``.
     Ground truth is reachable only through ``sensor``.
+
+    ``stats`` holds the counters the episode's result reports (a policy
+    that never checks or plans leaves them at zero). ``last_seen`` is what
+    the robot knew when it took each step, for the trace: per obstacle the
+    time of its last sighting, ``nan`` if never seen; ``None`` for a
+    policy that sees every obstacle every step.
     """
 
     name: str
     stats: PolicyStats
+
+    @property
+    def last_seen(self) -> NDArray[np.float64] | None: ...
 
     def begin(self, t: float, robot_xy: NDArray[np.float64], sensor: Sensor) -> None: ...
 

@@ -58,6 +58,8 @@ class DistancePropagation:
     """The baseline policy (see the module docstring)."""
 
     name = "distance-propagation"
+    # It sees every obstacle every step (the paper's model): nothing to trace of what it missed.
+    last_seen = None
 
     def __init__(self, scenario: Scenario, config: DistancePropagationConfig):
         self.scenario = scenario

@@ -1,0 +1,162 @@
+"""Replanners: a timed plan from where the robot stands, against its belief.
+
+A replanner is one of the loop's parts (``CheckAndReset``): the loop decides
+*when* to plan; a replanner decides *how*. Two ship here, both over OMPL:
+
+* :class:`XYReplanner`: a path in (x, y) against the footprints as they are
+  now (optionally inflated to arrival time), timed at full speed.
+* :class:`SpaceTimeReplanner`: a plan in (x, y, t) around the footprints as
+  they will be when the robot gets there; it may stop short of the goal.
+
+Anything with the same ``plan`` method can stand in (the loop's tests use a
+straight-line replanner and no OMPL at all).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.geometry import segments_hit_static, static_raster
+from ompl_checkreset.path import time_parameterize
+from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
+from ompl_checkreset.policies.base import PolicyStats
+from ompl_checkreset.policies.belief import Belief
+from ompl_checkreset.policies.plans import Marker, Plan, Replanner
+from ompl_checkreset.scenario import Scenario
+from validity.raster import footprint_raster
+
+log = logging.getLogger(__name__)
+
+def _seed(rng: np.random.Generator) -> int:
+    return int(rng.integers(1, 2**31 - 1))
+
+
+class XYReplanner:
+    """OMPL in (x, y) against a raster of the map and the fresh footprints, timed at full speed.
+
+    With ``horizon > 0`` it first tries the footprints inflated to the
+    earliest time the robot could reach each sub-cell, then as they are.
+    After failures it spends more (x4 samples per failure, up to x64):
+    mazes and narrow passages need many more samples than open space.
+    """
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 *, cells_per_unit: int = 2, horizon: float = 0.0):
+        self.scenario = scenario
+        self.planner = planner
+        self.cells_per_unit = cells_per_unit
+        self.horizon = horizon
+        self._rng = rng
+        self._stats = stats
+        r = scenario.robot_radius
+        self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
+        # Margin of half a motion-checking step: sampled motions cannot cut
+        # a corner of a blocked cell between samples (docs/concepts.md).
+        self.static = static_raster(scenario.blocked, r, cells_per_unit, 0.5 * planner.resolution)
+        self._goal = np.asarray(scenario.goal, dtype=float)
+
+    def _segment_ok(self, a: NDArray, b: NDArray) -> bool:
+        return not segments_hit_static(a, b, self.scenario.robot_radius, self.scenario.blocked)[0]
+
+    def raster(self, t: float, robot: NDArray, belief: Belief, inflate: bool,
+               marker: Marker | None = None) -> tuple[NDArray[np.bool_], int]:
+        """The planning raster (blocked sub-cells) and how many moving robots ``marker`` marked in it."""
+        grid = self.static.copy()
+        marked = marker(t, robot, grid) if marker is not None else 0
+        # Lost and never-seen obstacles are left out: where they could be is
+        # outside what the latest check cleared, unexplored space that plans
+        # cross optimistically (their growing discs would close every corridor
+        # of a maze); the conflict scan stops the robot before it meets them.
+        grid = footprint_raster(
+            belief.fresh, grid.shape, self.cells_per_unit, t,
+            origin_xy=robot if inflate else None,
+            robot_speed=self.scenario.robot_speed,
+            horizon=self.horizon if inflate else 0.0,
+            margin=0.5 * self.planner.resolution,
+            out=grid,
+        )
+        return grid, marked
+
+    def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
+             marker: Marker | None = None) -> Plan | None:
+        sc = self.scenario
+        for inflate in ([True, False] if self.horizon > 0 else [False]):
+            blocked, marked = self.raster(t, robot, belief, inflate, marker)
+            problem = PlanningProblem(
+                blocked=blocked, cells_per_unit=self.cells_per_unit, lower=self.lower, upper=self.upper,
+                start=robot, goal=self._goal, goal_tolerance=sc.goal_tolerance, segment_ok=self._segment_ok,
+            )
+            seed = _seed(self._rng)
+            budget = self.planner.max_iterations * 4 ** min(effort, 3)
+            result = solve(problem, dataclasses.replace(self.planner, max_iterations=budget), seed)
+            self._stats.planning_times_s.append(result.planning_time_s)
+            self._stats.planning_steps.append(round(t / sc.dt))
+            if result.ok:
+                knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
+                return Plan(knots, times, partial=False, marked=marked)
+            log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
+        return None
+
+
+class SpaceTimeReplanner:
+    """OMPL in (x, y, t) around the footprints as they will be (``planning_spacetime``).
+
+    A plan may end short of the goal (``partial``); one that makes less
+    than a step of progress is refused. With ``variable_speed`` the plan
+    keeps the planner's own timing (it may dawdle or wait); otherwise the
+    fastest timing of the same path (with growing footprints, earlier is
+    never worse). ``fallback``, when set, is asked when this one fails.
+    """
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 *, cells_per_unit: int = 2, horizon: float = 100.0, variable_speed: bool = False,
+                 fallback: Replanner | None = None):
+        self.scenario = scenario
+        self.planner = planner
+        self.cells_per_unit = cells_per_unit
+        self.horizon = horizon
+        self.variable_speed = variable_speed
+        self.fallback = fallback
+        self._rng = rng
+        self._stats = stats
+        r = scenario.robot_radius
+        self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
+        self.static = static_raster(scenario.blocked, r, cells_per_unit, 0.5 * planner.resolution)
+        self._goal = np.asarray(scenario.goal, dtype=float)
+
+    def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
+             marker: Marker | None = None) -> Plan | None:
+        out = self.space_time(t, robot, belief)
+        if out is None and self.fallback is not None:
+            return self.fallback.plan(t, robot, belief, effort=effort, marker=marker)
+        return out
+
+    def space_time(self, t: float, robot: NDArray, belief: Belief) -> Plan | None:
+        """A space-time plan that gets the robot closer to the goal (no fallback)."""
+        from ompl_checkreset.planning_spacetime import SpaceTimeProblem, solve_space_time
+        from validity.spacetime import TimedValidity
+
+        sc = self.scenario
+        # Never-seen obstacles as an arrival raster (validity.unseen); lost ones by their discs (sound).
+        unseen = belief.unseen if belief.unseen is not None and belief.unseen.active else None
+        validity = TimedValidity(belief.known, self.static, self.cells_per_unit, sc.robot_speed,
+                                 self.planner.resolution,
+                                 extra_arrival=None if unseen is None else unseen.arrival,
+                                 extra_slope=0.0 if unseen is None else unseen.slope)
+        problem = SpaceTimeProblem(validity, self.lower, self.upper, robot, t, self._goal, sc.goal_tolerance,
+                                   self.horizon)
+        result = solve_space_time(problem, self.planner, _seed(self._rng))
+        self._stats.planning_times_s.append(result.planning_time_s)
+        self._stats.planning_steps.append(round(t / sc.dt))
+        if len(result.path) < 2:
+            return None
+        gain = np.hypot(*(robot - self._goal)) - np.hypot(*(result.path[-1] - self._goal))
+        if result.status is not PlanStatus.EXACT and gain < sc.robot_speed * sc.dt:
+            return None  # no progress worth a plan: the (x, y) planner and the checks handle it
+        durations = np.diff(result.times) if self.variable_speed else None
+        knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t, min_durations=durations)
+        return Plan(knots, times, partial=result.status is not PlanStatus.EXACT)
