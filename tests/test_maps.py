@@ -658,7 +658,7 @@ def test_check_connected_agrees_with_an_independent_flood_fill(seed, density):
     if connected:
         check_connected(m, start, goal)
     else:
-        config_error("goal", check_connected, m, start, goal)  # no room at the default margin
+        config_error("map", check_connected, m, start, goal)
 
 
 @settings(max_examples=30, deadline=None)
