@@ -2,6 +2,8 @@
 
 Presets, TOML files and CLI flags all produce a :class:`Scenario`; validation
 happens here, once, with errors that name the field (:class:`ConfigError`).
+:func:`build_scenario` holds the rules that combine a preset or TOML file, map
+files and overrides, for the CLI and the benchmark alike.
 Units: lengths in cells, time in steps of the simulation clock (``dt`` is the
 length of one step in those units), speeds in cells per time unit.
 """
@@ -12,6 +14,7 @@ import dataclasses
 import functools
 import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -529,3 +532,100 @@ def load_scenario(path: str | Path) -> Scenario:
     if "scenario" in data and isinstance(data["scenario"], dict) and len(data) == 1:
         data = data["scenario"]
     return scenario_from_dict(data, base_dir=p.parent)
+
+
+# Fields that set the world's size (a map file sets them, a static map cannot change them).
+_SIZE_FIELDS = ("width", "height")
+
+
+def build_scenario(
+    name: str = "default",
+    /,
+    *,
+    scenario_file: str | Path | None = None,
+    map_file: str | Path | None = None,
+    scen_file: str | Path | None = None,
+    scen_index: int | None = None,
+    map_seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> Scenario:
+    """The scenario a command asks for: a base (a TOML file, else a preset), a map, then field overrides.
+
+    The rules ``ompl-checkreset run``, ``compare`` and ``bench`` share:
+
+    - ``scenario_file`` (TOML, :func:`load_scenario`) takes the place of the preset ``name``.
+    - A generated preset (``maze``, ``rooms``) is generated at the ``width`` and
+      ``height`` of ``overrides`` (if given) from ``map_seed`` (default 0); ``map_seed``
+      is refused for any other base.
+    - ``map_file`` (Moving AI ``.map``, ROS ``.yaml``) replaces the static map and sets
+      the size (``width`` and ``height`` overrides are refused), the name and, unless
+      ``overrides`` give them, start and goal (:func:`with_map`).
+    - ``scen_file`` (Moving AI ``.scen``): start and goal from its line ``scen_index``
+      (default 0) unless ``overrides`` give them, on ``map_file`` or else the map the
+      line names (tried relative to the ``.scen`` file's folder, then by file name
+      there). ``scen_index`` needs ``scen_file``.
+    - Otherwise a ``width`` or ``height`` override resizes the world, moving the goal to
+      the corner opposite the start unless ``goal`` is overridden; a scenario with a
+      static map cannot be resized.
+
+    Args:
+        name: a preset, one of :data:`PRESETS`.
+        scenario_file: a TOML scenario file.
+        map_file: a static map file.
+        scen_file: a Moving AI scenario file.
+        scen_index: the line of ``scen_file`` to use (0-based).
+        map_seed: the seed of a generated preset's map.
+        overrides: :class:`Scenario` field values applied last (validated by it).
+
+    Raises:
+        ConfigError: naming the field (or the option it comes from) at fault.
+    """
+    changes = dict(overrides or {})
+    if scen_index is not None and not scen_file:
+        raise ConfigError("scen_index", "needs --scen FILE.scen")
+    if map_seed is not None and (scenario_file or name not in GENERATORS):
+        raise ConfigError("map_seed", f"only for the generated presets {', '.join(GENERATORS)}")
+    if scenario_file:
+        sc = load_scenario(scenario_file)
+    elif name in GENERATORS and not (map_file or scen_file):
+        # The generator uses up the size.
+        width, height = changes.pop("width", None), changes.pop("height", None)
+        sc = generated(name, width=width, height=height, map_seed=map_seed or 0)
+    else:
+        sc = preset(name)
+    resized = any(name in changes for name in _SIZE_FIELDS)
+    if map_file or scen_file:
+        if resized:
+            raise ConfigError("width", "a map file sets the world's size; leave out --width and --height")
+        return sc.replace(**_map_changes(changes, map_file, scen_file, scen_index))
+    if resized and "goal" not in changes:
+        # A resized world keeps the goal in the corner opposite the start.
+        w, h = changes.get("width", sc.width), changes.get("height", sc.height)
+        changes["goal"] = (w - 0.5, h - 0.5)
+    if resized and sc.static_map is not None:
+        raise ConfigError("width", "cannot resize a scenario with a static map")
+    return sc.replace(**changes) if changes else sc
+
+
+def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file: str | Path | None,
+                 scen_index: int | None) -> dict[str, Any]:
+    """``changes`` plus those of the map file and the ``.scen`` line (start and goal from the line unless given)."""
+    from ompl_checkreset import maps
+
+    if not scen_file:
+        assert map_file is not None
+        return with_map(changes, map_file)
+    entries = maps.read_movingai_scen(scen_file)
+    index = 0 if scen_index is None else scen_index
+    map_path = map_file
+    if map_path is None:
+        # .scen files name their map relative to the benchmark's root (often "maps/x.map"):
+        # try that beside the .scen file, then the bare file name.
+        named = Path(maps.select_scen(entries, index).map)
+        here = Path(scen_file).parent
+        map_path = str(next((p for p in (here / named, here / named.name) if p.exists()), here / named))
+    grid = maps.load_map(map_path)
+    start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
+    changes.setdefault("start", start)
+    changes.setdefault("goal", goal)
+    return with_map(changes, map_path)
