@@ -10,13 +10,44 @@ import math
 import os
 import sys
 from collections.abc import Iterator, Sequence
+from typing import Any
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, load_scenario, preset
+from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, build_scenario
+
+
+def _policy_names() -> str:
+    from ompl_checkreset.policies import POLICIES
+
+    return ", ".join(POLICIES)
+
+
+def _default_planner() -> str:
+    from ompl_checkreset.planning import DEFAULT_PLANNER
+
+    return DEFAULT_PLANNER
+
+
+# Placeholders of help texts, filled in only when that help is shown: the registries
+# they come from import OMPL, which `--help` and the listings of presets do not need.
+_HELP_VALUES = {"{policies}": _policy_names, "{default_planner}": _default_planner}
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = super()._get_help_string(action)
+        for key, value in _HELP_VALUES.items():
+            if text and key in text:
+                text = text.replace(key, value())
+        return text
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (no usage dump) and exit code 2."""
+    """argparse with one-line errors (no usage dump), exit code 2 and lazy help placeholders."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D102
         sys.stderr.write(f"{self.prog}: error: {message}\n")
@@ -32,8 +63,6 @@ def _positive_float(text: str) -> float:
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     """The options that build a Scenario and the loop's config (shared by run and compare)."""
-    from ompl_checkreset.policies import POLICIES
-
     p.add_argument("--preset", default="default", help=f"one of {', '.join(PRESETS)} (default: default)")
     p.add_argument("--scenario", metavar="FILE", help="TOML scenario file (overrides --preset)")
     p.add_argument("--seed", type=int, help="episode seed (non-negative integer)")
@@ -60,7 +89,7 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                    help="exceedance probability of --footprint risk, in (0, 1) (default 1e-3)")
     p.add_argument("--motion", help=f"obstacle motion: {', '.join(MOTIONS)}")
     p.add_argument("--max-steps", type=int, help="step limit")
-    p.add_argument("--policy", default="check-and-reset", help=f"one of {', '.join(POLICIES)}")
+    p.add_argument("--policy", default="check-and-reset", help="one of {policies}")
     p.add_argument("--horizon", type=float, help="plan-time footprint look-ahead, time units (0: off)")
     p.add_argument("--planning", help="check-and-reset planning mode: xy (default) or space-time")
     p.add_argument("--space-time-horizon", type=float, metavar="T", help="space-time plans end within T time units")
@@ -80,14 +109,14 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    from ompl_checkreset.planning import DEFAULT_PLANNER
-
+    """The parser; builds without importing OMPL (``--planner`` and ``--planners`` default to ``None``,
+    read as the default planner by the commands)."""
     p = _Parser(prog="ompl-checkreset", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run one episode and print its summary")
     _add_scenario_args(run)
-    run.add_argument("--planner", default=DEFAULT_PLANNER, help="OMPL planner (see `planners`)")
+    run.add_argument("--planner", help="OMPL planner (see `planners`)")
     run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
     run.add_argument("--rrd", metavar="FILE", help="write a Rerun recording (open with `rerun FILE`)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
@@ -110,8 +139,8 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_scenario_args(cmp_)
 
     bench = sub.add_parser("bench", help="sweep planners x policies x scenarios x seeds, crash-proof and parallel")
-    bench.add_argument("--planners", default=DEFAULT_PLANNER,
-                       help=f"comma-separated planner names, or 'all' (default: {DEFAULT_PLANNER})")
+    bench.add_argument("--planners",
+                       help="comma-separated planner names, or 'all' (default: {default_planner})")
     bench.add_argument("--policies", default="check-and-reset", help="comma-separated policy names")
     bench.add_argument("--scenarios", default="paper", help="comma-separated presets or .toml files (default: paper)")
     bench.add_argument("--seeds", default="0:20", help="A:B (A to B-1), or a comma-separated list (default: 0:20)")
@@ -129,76 +158,29 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _scenario(args: argparse.Namespace) -> Scenario:
-    from ompl_checkreset.scenario import GENERATORS, generated
+# --flag (argparse dest) -> Scenario field; the ranges, --start and --goal are pairs.
+_FIELDS = {
+    "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
+    "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
+    "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
+}
+_PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
 
-    if args.scen_index is not None and not args.scen:
-        raise ConfigError("scen_index", "needs --scen FILE.scen")
-    if args.map_seed is not None and (args.scenario or args.preset not in GENERATORS):
-        raise ConfigError("map_seed", f"only for the generated presets {', '.join(GENERATORS)}")
-    if args.scenario:
-        sc = load_scenario(args.scenario)
-    elif args.preset in GENERATORS and not (args.map or args.scen):
-        sc = generated(args.preset, width=args.width, height=args.height, map_seed=args.map_seed or 0)
-        args.width = args.height = None  # used up by the generator
-    else:
-        sc = preset(args.preset)
-    changes: dict = {}
-    mapping = {
-        "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
-        "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
-        "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
-    }
-    for arg, fieldname in mapping.items():
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario the options ask for (the rules are :func:`ompl_checkreset.scenario.build_scenario`'s)."""
+    changes: dict[str, Any] = {}
+    for arg, fieldname in _FIELDS.items():
         v = getattr(args, arg)
         if v is not None:
             changes[fieldname] = v
-    for arg, fieldname in (("obstacle_radius_range", "obstacle_radius_range"),
-                           ("obstacle_speed_range", "obstacle_speed_range")):
-        if getattr(args, arg) is not None:
-            changes[fieldname] = tuple(getattr(args, arg))
+    for name in _PAIRS:
+        if getattr(args, name) is not None:
+            changes[name] = tuple(getattr(args, name))
     if args.line_of_sight:
         changes["line_of_sight"] = True
-    if args.start is not None:
-        changes["start"] = tuple(args.start)
-    if args.goal is not None:
-        changes["goal"] = tuple(args.goal)
-    if args.map or args.scen:
-        if "width" in changes or "height" in changes:
-            raise ConfigError("width", "a map file sets the world's size; leave out --width and --height")
-        return sc.replace(**_map_changes(args, changes))
-    if args.goal is None and ("width" in changes or "height" in changes):
-        # A resized world keeps the goal in the corner opposite the start.
-        w, h = changes.get("width", sc.width), changes.get("height", sc.height)
-        changes["goal"] = (w - 0.5, h - 0.5)
-    if ("width" in changes or "height" in changes) and sc.static_map is not None:
-        raise ConfigError("width", "cannot resize a scenario with a static map")
-    return sc.replace(**changes) if changes else sc
-
-
-def _map_changes(args: argparse.Namespace, changes: dict) -> dict:
-    """The scenario changes of --map and --scen (start and goal from the .scen line unless given)."""
-    from pathlib import Path
-
-    from ompl_checkreset import maps
-    from ompl_checkreset.scenario import with_map
-
-    if not args.scen:
-        return with_map(changes, args.map)
-    entries = maps.read_movingai_scen(args.scen)
-    index = 0 if args.scen_index is None else args.scen_index
-    map_path = args.map
-    if map_path is None:
-        # .scen files name their map relative to the benchmark's root (often "maps/x.map"):
-        # try that beside the .scen file, then the bare file name.
-        named = Path(maps.select_scen(entries, index).map)
-        here = Path(args.scen).parent
-        map_path = str(next((p for p in (here / named, here / named.name) if p.exists()), here / named))
-    grid = maps.load_map(map_path)
-    start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
-    changes.setdefault("start", start)
-    changes.setdefault("goal", goal)
-    return with_map(changes, map_path)
+    return build_scenario(args.preset, scenario_file=args.scenario, map_file=args.map, scen_file=args.scen,
+                          scen_index=args.scen_index, map_seed=args.map_seed, overrides=changes)
 
 
 def _print_human(summary: dict) -> None:
@@ -326,7 +308,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                             ("no_baseline", args.no_baseline)):
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
-    pconf = _planner_config(args, args.planner)
+    pconf = _planner_config(args, _default_planner() if args.planner is None else args.planner)
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)
@@ -406,7 +388,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from ompl_checkreset.bench import sweep
 
     try:
-        rows = sweep(args.planners, args.policies, args.scenarios, args.seeds, out=args.out, jobs=args.jobs,
+        planners = _default_planner() if args.planners is None else args.planners
+        rows = sweep(planners, args.policies, args.scenarios, args.seeds, out=args.out, jobs=args.jobs,
                      dask=args.dask, timeout_s=args.timeout, progress=not args.quiet)
     except KeyboardInterrupt:
         print(f"ompl-checkreset: interrupted; finished episodes are in {os.path.join(args.out, 'results.csv')}, "
