@@ -14,7 +14,7 @@ from independent_audit import audit_trace
 import ompl_checkreset as ocr
 from ompl_checkreset import maps
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.scenario import generated
+from ompl_checkreset.scenario import generated, with_map
 from ompl_checkreset.world import World
 
 DATA = Path(__file__).parent / "data" / "maps"
@@ -81,8 +81,8 @@ def test_bad_map_input_is_one_line_before_any_simulation(argv, field):
 
 
 def test_disconnected_start_and_goal_raise_from_run_episode():
-    sc = ocr.preset("default", **ocr.presets.with_map({"start": (2.5, 2.5), "goal": (60.5, 40.5)},
-                                                       DATA / "split.map"), obstacle_count=3)
+    sc = ocr.preset("default", **with_map({"start": (2.5, 2.5), "goal": (60.5, 40.5)}, DATA / "split.map"),
+                    obstacle_count=3)
     with pytest.raises(ConfigError, match="not connected"):
         ocr.run_episode(sc)
 
