@@ -22,24 +22,24 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:  # the names of _LAZY, for type checkers and editors ("X as X": re-exported)
     from pathlib import Path
 
-    from ompl_checkreset.episode import EpisodeResult as EpisodeResult
-    from ompl_checkreset.episode import Outcome as Outcome
     from ompl_checkreset.episode import run_episode as run_episode
     from ompl_checkreset.errors import ConfigError as ConfigError
-    from ompl_checkreset.fleet import FleetResult as FleetResult
     from ompl_checkreset.fleet import run_alone as run_alone
     from ompl_checkreset.fleet import run_fleet as run_fleet
     from ompl_checkreset.planning import PLANNERS as PLANNERS
     from ompl_checkreset.planning import PlannerConfig as PlannerConfig
     from ompl_checkreset.policies import POLICIES as POLICIES
     from ompl_checkreset.policies import CheckResetConfig as CheckResetConfig
+    from ompl_checkreset.results import EpisodeResult as EpisodeResult
+    from ompl_checkreset.results import FleetResult as FleetResult
+    from ompl_checkreset.results import Outcome as Outcome
     from ompl_checkreset.scenario import PRESETS as PRESETS
     from ompl_checkreset.scenario import Scenario as Scenario
     from ompl_checkreset.scenario import load_scenario as load_scenario
     from ompl_checkreset.scenario import preset as preset
     from ompl_checkreset.trace import Trace as Trace
 
-# Public name -> the module that defines it. To add a name: one line here, one
+# Public name -> the module it is imported from. To add a name: one line here, one
 # import in the TYPE_CHECKING block above (tests/test_imports.py checks that they agree).
 _LAZY: dict[str, str] = {
     "PLANNERS": "ompl_checkreset.planning",
@@ -47,9 +47,9 @@ _LAZY: dict[str, str] = {
     "PRESETS": "ompl_checkreset.scenario",
     "CheckResetConfig": "ompl_checkreset.policies",
     "ConfigError": "ompl_checkreset.errors",
-    "EpisodeResult": "ompl_checkreset.episode",
-    "FleetResult": "ompl_checkreset.fleet",
-    "Outcome": "ompl_checkreset.episode",
+    "EpisodeResult": "ompl_checkreset.results",
+    "FleetResult": "ompl_checkreset.results",
+    "Outcome": "ompl_checkreset.results",
     "PlannerConfig": "ompl_checkreset.planning",
     "Scenario": "ompl_checkreset.scenario",
     "Trace": "ompl_checkreset.trace",
@@ -65,7 +65,7 @@ logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 
 def __getattr__(name: str) -> Any:
-    """Import the module defining ``name`` on first use and keep the value here."""
+    """Import ``name`` from its module (``_LAZY``) on first use and keep it here."""
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
