@@ -30,6 +30,7 @@ if TYPE_CHECKING:  # the names of _LAZY, for type checkers and editors ("X as X"
     from ompl_checkreset.planning import PlannerConfig as PlannerConfig
     from ompl_checkreset.policies import POLICIES as POLICIES
     from ompl_checkreset.policies import CheckResetConfig as CheckResetConfig
+    from ompl_checkreset.policies import Policy as Policy
     from ompl_checkreset.results import EpisodeResult as EpisodeResult
     from ompl_checkreset.results import FleetResult as FleetResult
     from ompl_checkreset.results import Outcome as Outcome
@@ -37,6 +38,7 @@ if TYPE_CHECKING:  # the names of _LAZY, for type checkers and editors ("X as X"
     from ompl_checkreset.scenario import Scenario as Scenario
     from ompl_checkreset.scenario import load_scenario as load_scenario
     from ompl_checkreset.scenario import preset as preset
+    from ompl_checkreset.simulation import Simulation as Simulation
     from ompl_checkreset.trace import Trace as Trace
 
 # Public name -> the module it is imported from. To add a name: one line here, one
@@ -51,7 +53,9 @@ _LAZY: dict[str, str] = {
     "FleetResult": "ompl_checkreset.results",
     "Outcome": "ompl_checkreset.results",
     "PlannerConfig": "ompl_checkreset.planning",
+    "Policy": "ompl_checkreset.policies",
     "Scenario": "ompl_checkreset.scenario",
+    "Simulation": "ompl_checkreset.simulation",
     "Trace": "ompl_checkreset.trace",
     "load_scenario": "ompl_checkreset.scenario",
     "preset": "ompl_checkreset.scenario",
