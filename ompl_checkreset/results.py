@@ -187,8 +187,12 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
     robots_arr = np.asarray(robots)
     n = len(world.positions)
     offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
-    seen_arr = np.asarray(seen, dtype=np.int64).reshape(len(seen), n)
-    seen_arr = np.vstack([seen_arr, seen_arr[-1:] if len(seen_arr) else np.zeros((1, n), dtype=np.int64)])
+    # One row per instant: a run cut short mid-step (an exception, Ctrl-C) has logged the sighting of a
+    # step it never took; a finished one has no row for its last instant (it repeats the one before).
+    seen_arr = np.asarray(seen, dtype=np.int64).reshape(len(seen), n)[: len(robots_arr)]
+    pad = len(robots_arr) - len(seen_arr)
+    last = seen_arr[-1:] if len(seen_arr) else np.zeros((1, n), dtype=np.int64)
+    seen_arr = np.vstack([seen_arr, np.repeat(last, pad, axis=0)])
     return Trace(
         time=np.arange(len(robots_arr)) * dt,
         robot=robots_arr,
