@@ -1,4 +1,5 @@
-"""The distance-propagating dynamic system against an independent Dijkstra, and the baseline policy."""
+"""The distance-propagating dynamic system against an independent Dijkstra and a reference sweep, and the
+baseline policy."""
 
 from __future__ import annotations
 
@@ -7,16 +8,61 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from independent_audit import audit_trace
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 import ompl_checkreset as ocr
-from ompl_checkreset.baselines.distance_propagation import BARRIER, descend, distance_field
+from ompl_checkreset.baselines.distance_propagation import (
+    BARRIER,
+    MOVES,
+    Propagator,
+    descend,
+    distance_field,
+    jacobi_sweep,
+    move_costs,
+)
 from ompl_checkreset.maps import read_movingai_map
 
 DATA = Path(__file__).parent / "data"
 EIGHT = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+
+
+def reference_sweep(values, free, target_mask, penalty=None):
+    """One Jacobi sweep of the dynamic system written out cell by cell: every free non-target cell takes
+    the minimum over its allowed neighbours of (neighbour's value + (step + penalty of the cell)), a
+    diagonal only where both orthogonal neighbours are free; barriers get inf; targets 0."""
+    h, w = free.shape
+    new = np.full((h, w), np.inf)
+    for r in range(h):
+        for c in range(w):
+            if not free[r, c]:
+                continue
+            for dr, dc in EIGHT:
+                r2, c2 = r + dr, c + dc
+                if not (0 <= r2 < h and 0 <= c2 < w) or not free[r2, c2]:
+                    continue
+                if dr and dc and not (free[r2, c] and free[r, c2]):
+                    continue
+                cost = (math.sqrt(2) if dr and dc else 1.0) + (0.0 if penalty is None else penalty[r, c])
+                new[r, c] = min(new[r, c], values[r2, c2] + cost)
+    new[target_mask] = 0.0
+    return new
+
+
+def reference_from_scratch(free, target_mask, sweeps=None):
+    """Reference sweeps from every cell at inf but the targets: ``sweeps`` of them, or until nothing changes."""
+    v = np.where(target_mask, 0.0, np.inf)
+    done = 0
+    while sweeps is None or done < sweeps:
+        new = reference_sweep(v, free, target_mask)
+        done += 1
+        if np.array_equal(new, v) and sweeps is None:
+            break
+        v = new
+    return v, done
 
 
 def geodesic(free: np.ndarray, target_xy) -> np.ndarray:
@@ -102,9 +148,8 @@ def test_converged_field_equals_dijkstra(name):
         values, sweeps = distance_field(free, [target])
         exact = geodesic(free, target)
         assert sweeps >= 1
-        reach = free & np.isfinite(exact)
-        assert np.max(np.abs(values[reach] - exact[reach]), initial=0.0) < 1e-9
-        assert np.all(np.isinf(values[free & ~np.isfinite(exact)]))
+        # Bit for bit: both are the unique fixed point of the floating-point update.
+        assert np.array_equal(values[free], exact[free])
         assert np.all(values[~free] == BARRIER)
 
 
@@ -112,15 +157,107 @@ def test_converged_field_equals_dijkstra(name):
 def test_jacobi_sweeps_reach_the_same_fixed_point(name):
     free = WORLDS[name]
     target = a_free_cell(free, np.random.default_rng(3))
-    converged, _ = distance_field(free, [target])
-    jacobi, done = distance_field(free, [target], sweeps=free.size)
-    assert done == free.size
-    reach = np.isfinite(converged) & free
-    assert np.max(np.abs(jacobi[reach] - converged[reach])) < 1e-9
-    # A few sweeps are not enough on a maze: far cells still hold inf.
+    mask = np.zeros_like(free)
+    mask[target[1], target[0]] = True
+    converged, bound = distance_field(free, [target])
+    # The dynamic system itself, swept from scratch until it stops changing: the same field, bit for bit,
+    # within the number of sweeps distance_field reports.
+    swept, done = reference_from_scratch(free, mask)
+    assert np.array_equal(np.where(free, swept, BARRIER), converged)
+    assert done - 1 <= bound
+    at_bound, _ = reference_from_scratch(free, mask, sweeps=bound)
+    assert np.array_equal(np.where(free, at_bound, BARRIER), converged)
+    # A few sweeps are not enough on a maze: far cells still hold inf (and distance_field sweeps them).
     if name == "maze":
-        partial, _ = distance_field(free, [target], sweeps=3)
-        assert np.isinf(partial[reach]).any()
+        partial, done = distance_field(free, [target], sweeps=3)
+        assert done == 3
+        assert np.isinf(partial[free & np.isfinite(converged)]).any()
+        assert np.array_equal(partial, np.where(free, reference_from_scratch(free, mask, sweeps=3)[0], BARRIER))
+
+
+@st.composite
+def worlds_and_steps(draw):
+    """A small grid, its targets, a start field and a few steps, each with a new barrier layout, maybe a
+    per-cell penalty, and a number of sweeps."""
+    h, w = draw(st.integers(1, 9)), draw(st.integers(1, 9))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    density = draw(st.sampled_from([0.0, 0.1, 0.3, 0.6]))
+    targets = rng.random((h, w)) < draw(st.sampled_from([0.0, 0.05, 0.2]))
+    if not targets.any():
+        targets[rng.integers(h), rng.integers(w)] = True
+    start = np.where(rng.random((h, w)) < 0.3, np.inf, rng.random((h, w)) * 20)
+    steps = []
+    free = rng.random((h, w)) >= density
+    for _ in range(draw(st.integers(1, 5))):
+        if draw(st.booleans()):
+            free = rng.random((h, w)) >= density
+        else:  # a few cells flip, as when obstacles move a little
+            free = free.copy()
+            for _ in range(draw(st.integers(0, 3))):
+                free[rng.integers(h), rng.integers(w)] ^= True
+        if draw(st.booleans()):
+            free |= targets  # the policy keeps its target free; a covered target must work too
+        penalty = None
+        if draw(st.booleans()):
+            penalty = np.where(free & (rng.random((h, w)) < 0.5), draw(st.sampled_from([0.25, 0.7, 3.0])), 0.0)
+        steps.append((free, penalty, draw(st.integers(1, 3))))
+    return targets, start, steps
+
+
+@settings(max_examples=300, deadline=None)
+@given(worlds_and_steps())
+def test_propagator_sweeps_equal_the_reference_sweep_bit_for_bit(case):
+    targets, start, steps = case
+    prop = Propagator(targets)
+    prop.set_free(steps[0][0])
+    prop.load(start)
+    ref = start
+    for free, penalty, sweeps in steps:
+        prop.set_free(free, penalty)
+        costs = move_costs(free) if penalty is None else [c + penalty for c in move_costs(free)]
+        before = np.where(free, ref, np.inf)  # what the last sweep started from: barriers held high
+        for _ in range(sweeps):
+            general = jacobi_sweep(ref, costs, targets)
+            ref = reference_sweep(ref, free, targets, penalty)
+            assert np.array_equal(general, ref)  # the module's general form agrees with the reference
+            if _ + 1 < sweeps:
+                before = ref
+        prop.sweep(sweeps)
+        assert np.array_equal(prop.field, ref)
+        assert prop.settled() == np.array_equal(before, ref)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 11), st.integers(1, 11), st.sampled_from([0.0, 0.2, 0.45, 0.7]), st.integers(0, 2**32 - 1),
+       st.integers(1, 3), st.sampled_from([None, 0, 1, 2, 5, 40]))
+def test_distance_field_equals_the_reference_from_scratch(h, w, density, seed, n_targets, sweeps):
+    rng = np.random.default_rng(seed)
+    free = rng.random((h, w)) >= density
+    cells = np.argwhere(free)
+    if not len(cells):
+        return
+    picked = cells[rng.choice(len(cells), size=min(n_targets, len(cells)), replace=False)]
+    targets = [(int(c), int(r)) for r, c in picked]
+    mask = np.zeros_like(free)
+    mask[picked[:, 0], picked[:, 1]] = True
+    values, done = distance_field(free, targets, sweeps=sweeps)
+    ref, ref_done = reference_from_scratch(free, mask, sweeps)
+    assert np.array_equal(values, np.where(free, ref, BARRIER))
+    if sweeps is None:
+        assert ref_done - 1 <= done  # the reported count of sweeps is enough
+        assert np.array_equal(values, np.where(free, reference_from_scratch(free, mask, done)[0], BARRIER))
+    else:
+        assert done == sweeps
+
+
+def test_propagator_is_validated():
+    prop = Propagator(np.ones((3, 4), dtype=bool))
+    with pytest.raises(RuntimeError, match="set_free"):
+        prop.sweep()
+    with pytest.raises(ValueError, match="shape"):
+        prop.set_free(np.ones((4, 3), dtype=bool))
+    assert len(MOVES) == 8
 
 
 @pytest.mark.parametrize("name", sorted(WORLDS))
@@ -191,3 +328,4 @@ def test_the_baselines_do_collide_where_check_and_reset_does_not():
 
 def test_policies_are_listed():
     assert set(ocr.POLICIES) == {"check-and-reset", "distance-propagation", "plan-once", "replan-every-step"}
+

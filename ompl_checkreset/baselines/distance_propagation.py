@@ -10,6 +10,12 @@ neighbour its cell points to.
 Arrays are indexed ``[row = y, col = x]``; targets are given as ``(x, y)``
 cells. All updates are whole-grid numpy operations; no Python loop runs over
 cells.
+
+:func:`jacobi_sweep` is the update in its general form (any per-move costs);
+:class:`Propagator` computes the same values, bit for bit, for the costs the
+system uses (step length, optionally plus a per-cell penalty) several times
+faster, and is what the baseline policy sweeps with. The converged field
+(:func:`distance_field`) is the system's fixed point, computed by Dijkstra.
 """
 
 from __future__ import annotations
@@ -52,7 +58,10 @@ def move_costs(free: NDArray[np.bool_]) -> list[NDArray[np.float64]]:
 def jacobi_sweep(values: NDArray, costs: list[NDArray[np.float64]], target_mask: NDArray[np.bool_]) -> NDArray:
     """One whole-grid update of the dynamic system: every non-target cell takes
     min over its neighbours of (value + step cost); targets stay 0. Values may
-    rise as well as fall (the cell's own old value is not in the minimum)."""
+    rise as well as fall (the cell's own old value is not in the minimum).
+
+    The general form, for any ``costs`` (one array per move of :data:`MOVES`);
+    :class:`Propagator` is the fast form for ``move_costs(free)`` (+ a penalty)."""
     h, w = values.shape
     new = np.full_like(values, np.inf)
     for (dr, dc, _), cost in zip(MOVES, costs, strict=True):
@@ -64,47 +73,282 @@ def jacobi_sweep(values: NDArray, costs: list[NDArray[np.float64]], target_mask:
     return new
 
 
-def _directional_pass(v: NDArray, free: NDArray[np.bool_], axis: int, reverse: bool) -> bool:
-    """Gauss-Seidel pass along ``axis``: each line updated from the one before it,
-    vectorized along the line. Returns whether anything changed."""
-    if axis == 1:  # work on columns through the transposed view
-        return _directional_pass(v.T, free.T, 0, reverse)
-    h = v.shape[0]
-    rows = range(h - 2, -1, -1) if reverse else range(1, h)
-    d = 1 if reverse else -1  # the previous line is r + d
-    changed = False
-    for r in rows:
-        p = r + d
-        prev, cur_free, prev_free = v[p], free[r], free[p]
-        cand = np.where(prev_free, prev + 1.0, np.inf)
-        # Diagonals from (p, c - 1) and (p, c + 1): both orthogonals (r, c -+ 1) and (p, c) free.
-        diag = np.full_like(prev, np.inf)
-        ok_l = prev_free[:-1] & prev_free[1:] & cur_free[:-1]
-        diag[1:] = np.where(ok_l, prev[:-1] + SQRT2, np.inf)
-        ok_r = prev_free[1:] & prev_free[:-1] & cur_free[1:]
-        diag[:-1] = np.minimum(diag[:-1], np.where(ok_r, prev[1:] + SQRT2, np.inf))
-        best = np.where(cur_free, np.minimum(cand, diag), np.inf)
-        better = best < v[r]
-        if better.any():
-            v[r] = np.where(better, best, v[r])
-            changed = True
-    return changed
+_INF_BITS = np.uint64(0x7FF0000000000000)  # the bit pattern of +inf (0 is +0.0)
+
+
+def _inf_where_not(mask: NDArray[np.bool_], out: NDArray[np.float64], scratch: NDArray[np.bool_]) -> None:
+    """``out = where(mask, 0.0, inf)``, written through the bit patterns (3x faster than ``np.where``)."""
+    np.logical_not(mask, out=scratch)
+    np.multiply(scratch.view(np.uint8), _INF_BITS, out=out.view(np.uint64))
+
+
+class Propagator:
+    """Whole-grid Jacobi sweeps of the dynamic system, for the costs it uses.
+
+    The same values, bit for bit, as :func:`jacobi_sweep` with
+    ``move_costs(free)`` (plus a per-cell ``penalty`` added to every move
+    into the cell, as the clearance variant does), computed in preallocated
+    buffers and in fewer passes:
+
+    * the grid lives in a flat array with a one-cell border of barriers, so
+      every neighbour is a constant offset and every pass is one contiguous
+      numpy operation on views (no shifted copies, no temporaries);
+    * rounding is monotone, so ``min_n fl(v_n + c) == fl(min_n v_n + c)``:
+      the four straight moves and the four diagonals each take one addition
+      of the cell's step cost after the minimum, not four;
+    * barrier cells are held at ``inf`` (the model's "held high") from the
+      moment they become barriers, so a straight move needs no mask; a
+      diagonal is masked by its 2 x 2 block being free (no corner cutting);
+    * between :meth:`set_free` calls only the cells whose freedom changed
+      (and the blocks around them) are updated.
+
+    The field is :attr:`field` (``[H, W]``, a view into the buffers, valid
+    until the next :meth:`sweep`, :meth:`set_free` or :meth:`load`).
+    """
+
+    def __init__(self, target_mask: ArrayLike):
+        target_mask = np.asarray(target_mask, dtype=bool)
+        h, w = target_mask.shape
+        self.shape = (h, w)
+        self._W = W = w + 2
+        n = (h + 2) * W
+        # Cells swept: flat [lo, hi), padded rows 1..h (their side padding swept too: it stays inf).
+        self._lo, self._hi = lo, hi = W + 1, n - W - 1
+        m = hi - lo
+        self._free = np.zeros(n, dtype=bool)  # padded free mask (border: barrier)
+        self._scratch_n = np.zeros(n, dtype=bool)
+        self._block = np.zeros(n, dtype=bool)  # block[j]: the 2 x 2 block with top-left j is free
+        self._hold = np.full(n, np.inf)  # 0 free, inf barrier: added to hold barriers high
+        self._straight = np.full(n, np.inf)  # cost of a straight move into the cell (inf: barrier)
+        self._diag_mask = np.full(n, np.inf)  # per block: 0 free (sqrt 2 when folded), inf not
+        self._diag_cost: NDArray | None = None  # per cell sqrt 2 + penalty; None: folded into the mask
+        self._vals = [np.full(n, np.inf), np.full(n, np.inf)]
+        self._cur = 0
+        self._s, self._d, self._t = np.empty(m), np.empty(m), np.empty(m)
+        self._wv = np.full(n, np.inf)
+        padded_targets = np.zeros((h + 2, W), dtype=bool)
+        padded_targets[1:-1, 1:-1] = target_mask
+        self._targets = np.flatnonzero(padded_targets)
+        self._ready = False
+        self._leaky = False  # a target is a barrier: mask the values every sweep
+        self._views = [self._make_views(k) for k in (0, 1)]
+
+    def _grid(self, a: NDArray) -> NDArray:
+        return a.reshape(self.shape[0] + 2, self._W)[1:-1, 1:-1]
+
+    def _make_views(self, k: int) -> tuple:
+        lo, hi, W = self._lo, self._hi, self._W
+        v, out, wv = self._vals[k], self._vals[1 - k], self._wv
+        dm = self._diag_mask
+
+        def at(a, o):
+            return a[lo + o : hi + o]
+
+        straight = tuple(tuple(at(src, o) for o in (-1, 1, -W, W)) for src in (v, wv))
+        # Diagonal into i from i + o is allowed when the 2 x 2 block spanned by
+        # the two cells is free: its top-left is i + b.
+        diag = tuple((at(v, o), at(dm, b)) for o, b in ((-W - 1, -W - 1), (-W + 1, -W), (W - 1, -1), (W + 1, 0)))
+        return straight, diag, at(out, 0), at(self._straight, 0)
+
+    @property
+    def field(self) -> NDArray[np.float64]:
+        """The current field, ``[H, W]`` (a read-only view into the buffers)."""
+        f = self._grid(self._vals[self._cur])
+        f.flags.writeable = False
+        return f
+
+    def set_free(self, free: ArrayLike, penalty: ArrayLike | None = None) -> None:
+        """The barriers (``free`` is ``False`` there) and the per-cell ``penalty`` of the next sweeps.
+
+        Cells that become barriers are held at ``inf`` in the current field.
+        """
+        free = np.asarray(free, dtype=bool)
+        if free.shape != self.shape:
+            raise ValueError(f"free must have shape {self.shape}, got {free.shape}")
+        W, n = self._W, self._free.size
+        fp = self._free
+        if not self._ready:
+            self._grid(fp)[...] = free
+            changed = None
+        else:
+            new = self._scratch_n
+            new.fill(False)
+            self._grid(new)[...] = free
+            changed = np.flatnonzero(new != fp)
+            if len(changed) > n // 16:
+                fp[...] = new
+                changed = None
+            else:
+                fp[changed] = new[changed]
+        fold = penalty is None
+        if changed is None or fold != (self._diag_cost is None):
+            _inf_where_not(fp, self._hold, self._scratch_n)
+            b = self._block
+            np.logical_and(fp[: -W - 1], fp[1:-W], out=b[: -W - 1])
+            b[: -W - 1] &= fp[W:-1]
+            b[: -W - 1] &= fp[W + 1 :]
+            _inf_where_not(b, self._diag_mask, self._scratch_n)
+            if fold:
+                self._diag_mask += SQRT2
+            np.add(self._hold, 1.0, out=self._straight)
+        else:
+            self._hold[changed] = np.where(fp[changed], 0.0, np.inf)
+            self._straight[changed] = self._hold[changed] + 1.0
+            blocks = np.unique(np.concatenate([changed, changed - 1, changed - W, changed - W - 1]))
+            blocks = blocks[(blocks >= 0) & (blocks < n - W - 1)]
+            ok = fp[blocks] & fp[blocks + 1] & fp[blocks + W] & fp[blocks + W + 1]
+            self._block[blocks] = ok
+            self._diag_mask[blocks] = np.where(ok, SQRT2 if fold else 0.0, np.inf)
+        if not fold:
+            pen = np.zeros((self.shape[0] + 2, W))
+            self._grid(pen)[...] = penalty
+            pen = pen.ravel()
+            # fl(step + penalty), as move_costs(free)[k] + penalty gives it.
+            np.add(self._hold, 1.0 + pen, out=self._straight)
+            self._diag_cost = (SQRT2 + pen)[self._lo : self._hi]
+        else:
+            self._diag_cost = None
+        self._leaky = not fp[self._targets].all()
+        self._ready = True
+        v = self._vals[self._cur]
+        np.add(v, self._hold, out=v)
+
+    def load(self, values: ArrayLike) -> None:
+        """Make ``values`` (``[H, W]``) the current field (barrier cells held at ``inf``)."""
+        if not self._ready:
+            raise RuntimeError("call set_free before load")
+        v = self._vals[self._cur]
+        self._grid(v)[...] = values
+        np.add(v, self._hold, out=v)
+
+    def sweep(self, sweeps: int = 1) -> None:
+        """Run ``sweeps`` whole-grid Jacobi sweeps."""
+        if not self._ready:
+            raise RuntimeError("call set_free before sweep")
+        for _ in range(sweeps):
+            k = self._cur
+            straight, diag, out, straight_cost = self._views[k]
+            if self._leaky:
+                np.add(self._vals[k], self._hold, out=self._wv)
+                a, b, c, d = straight[1]
+            else:
+                a, b, c, d = straight[0]
+            s, dd, t = self._s, self._d, self._t
+            np.minimum(a, b, out=s)
+            np.minimum(s, c, out=s)
+            np.minimum(s, d, out=s)
+            np.add(s, straight_cost, out=s)
+            (v0, m0), (v1, m1), (v2, m2), (v3, m3) = diag
+            np.add(v0, m0, out=dd)
+            np.add(v1, m1, out=t)
+            np.minimum(dd, t, out=dd)
+            np.add(v2, m2, out=t)
+            np.minimum(dd, t, out=dd)
+            np.add(v3, m3, out=t)
+            np.minimum(dd, t, out=dd)
+            if self._diag_cost is not None:
+                np.add(dd, self._diag_cost, out=dd)
+            np.minimum(s, dd, out=out)
+            self._vals[1 - k][self._targets] = 0.0
+            self._cur = 1 - k
+
+    def settled(self) -> bool:
+        """Whether the last :meth:`sweep` left the field as it was (a fixed point: so will every later one)."""
+        return np.array_equal(self._vals[0], self._vals[1])
+
+
+def _grid_graph(free: NDArray[np.bool_]):
+    """The 8-connected, no-corner-cutting grid graph of ``free`` (padded flat indexing), as CSR."""
+    from scipy.sparse import csr_array
+
+    h, w = free.shape
+    W = w + 2
+    fp = np.zeros((h + 2, W), dtype=bool)
+    fp[1:-1, 1:-1] = free
+    f = fp.ravel()
+    n = f.size
+    lo, hi = W + 1, n - W - 1
+    ok = np.empty((hi - lo, 8), dtype=bool)
+    here = f[lo:hi]
+    offsets = np.empty(8, dtype=np.int64)
+    steps = np.empty(8)
+    for k, (dr, dc, step) in enumerate(MOVES):
+        o = dr * W + dc
+        a = here & f[lo + o : hi + o]
+        if dr and dc:
+            a &= f[lo + dr * W : hi + dr * W] & f[lo + dc : hi + dc]
+        ok[:, k] = a
+        offsets[k], steps[k] = o, step
+    counts = ok.sum(axis=1)
+    indptr = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(counts, out=indptr[lo + 1 : hi + 1])
+    indptr[hi + 1 :] = indptr[hi]
+    rows, ks = np.nonzero(ok)
+    indices = (rows + lo + offsets[ks]).astype(np.int32)
+    g = csr_array((steps[ks], indices, indptr), shape=(n, n))
+    return g, W
+
+
+def _hops_bound(pred: NDArray, reached: NDArray[np.bool_]) -> int:
+    """The deepest node of the predecessor tree (edges from a root), by pointer jumping."""
+    par = pred.astype(np.int64)
+    roots = par < 0
+    par[roots] = np.flatnonzero(roots)
+    depth = (~roots).astype(np.int64)
+    while True:
+        up = par[par]
+        if np.array_equal(up, par):
+            break
+        depth += depth[par]
+        par = up
+    return int(depth[reached].max(initial=0))
+
+
+def _fixed_point(free: NDArray[np.bool_], target_mask: NDArray[np.bool_]) -> tuple[NDArray[np.float64], int]:
+    """The dynamic system's fixed point by Dijkstra, and a number of sweeps from scratch that reaches it.
+
+    The fixed point of ``v(c) = min_n fl(v(n) + cost)`` with positive costs
+    is unique, and Dijkstra's labels satisfy it exactly in floating point
+    (a neighbour that could lower a label is settled before it, and
+    ``fl(a + w) >= a``), so they equal the converged sweeps bit for bit.
+    The sweep count is the depth of Dijkstra's predecessor tree: every edge
+    of it is tight (``fl(v(parent) + cost) == v(child)``), so that many
+    Jacobi sweeps from scratch reach every value; it bounds the sweeps the
+    system needs from above.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    h, w = free.shape
+    g, W = _grid_graph(free)
+    padded_targets = np.zeros((h + 2, W), dtype=bool)
+    padded_targets[1:-1, 1:-1] = target_mask
+    sources = np.flatnonzero(padded_targets)
+    if not len(sources):
+        return np.full((h, w), np.inf), 0
+    dist, pred, _ = dijkstra(g, indices=sources, min_only=True, return_predecessors=True)
+    hops = _hops_bound(pred, np.isfinite(dist))
+    return dist.reshape(h + 2, W)[1:-1, 1:-1].copy(), hops
 
 
 def distance_field(
     free: ArrayLike, targets: ArrayLike, sweeps: int | None = None
 ) -> tuple[NDArray[np.float64], int]:
-    """The dynamic system's field: (values [H, W], sweeps done).
+    """The dynamic system's field: (values [H, W], sweeps).
 
     Args:
         free: bool [H, W], ``True`` where the robot may be (row = y, col = x).
         targets: int [K, 2] target cells as (x, y); they must be free.
-        sweeps: ``None`` runs to convergence (exact: the 8-connected,
-            no-corner-cutting geodesic distance); an integer runs that many
-            whole-grid Jacobi sweeps of the dynamic system from scratch.
+        sweeps: ``None`` gives the converged field (the fixed point: the
+            8-connected, no-corner-cutting geodesic distance), computed by
+            Dijkstra; an integer gives the field after that many whole-grid
+            Jacobi sweeps of the dynamic system from scratch (every cell
+            ``inf`` but the targets), by Dijkstra when the predecessor tree
+            proves that many sweeps reach the fixed point, else by sweeping.
 
-    Free cells that cannot reach a target hold ``inf``; barrier cells hold
-    :data:`BARRIER`.
+    Returns the field and, for ``sweeps=None``, a number of Jacobi sweeps
+    from scratch that reaches it (an upper bound on the sweeps to
+    convergence); for an integer, that integer. Free cells that cannot reach
+    a target hold ``inf``; barrier cells hold :data:`BARRIER`.
     """
     free = np.asarray(free, dtype=bool)
     t = np.asarray(targets, dtype=int).reshape(-1, 2)
@@ -115,23 +359,22 @@ def distance_field(
         raise ValueError("targets must be free cells")
     target_mask = np.zeros_like(free)
     target_mask[t[:, 1], t[:, 0]] = True
-    v = np.full(free.shape, np.inf)
-    v[target_mask] = 0.0
-    done = 0
-    if sweeps is None:
-        # Converged by alternating-direction Gauss-Seidel passes (the fixed
-        # point is the same as the Jacobi system's; it takes far fewer passes).
-        changed = True
-        while changed:
-            changed = False
-            for axis, rev in ((0, False), (0, True), (1, False), (1, True)):
-                changed |= _directional_pass(v, free, axis, rev)
-            done += 1
-    else:
-        costs = move_costs(free)
-        for _ in range(int(sweeps)):
-            v = jacobi_sweep(v, costs, target_mask)
-            done += 1
+    v, done = _fixed_point(free, target_mask)
+    if sweeps is not None:
+        k = int(sweeps)
+        if k < done:
+            # Not provably converged in k sweeps: sweep (stopping once a sweep changes nothing).
+            prop = Propagator(target_mask)
+            prop.set_free(free)
+            start = np.full(free.shape, np.inf)
+            start[target_mask] = 0.0
+            prop.load(start)
+            for _ in range(k):
+                prop.sweep()
+                if prop.settled():
+                    break
+            v = np.array(prop.field)
+        done = k
     v[~free] = BARRIER
     return v, done
 
