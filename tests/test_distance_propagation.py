@@ -329,3 +329,18 @@ def test_the_baselines_do_collide_where_check_and_reset_does_not():
 def test_policies_are_listed():
     assert set(ocr.POLICIES) == {"check-and-reset", "distance-propagation", "plan-once", "replan-every-step"}
 
+
+@pytest.mark.parametrize("seed", range(5))
+def test_clearance_penalty_marks_free_cells_next_to_a_barrier_or_the_edge(seed):
+    from ompl_checkreset.policies.distance_propagation import DistancePropagation, DistancePropagationConfig
+
+    sc = ocr.preset("dense", seed=seed, width=23, height=17, goal=(20.5, 15.5), obstacle_count=5)
+    policy = DistancePropagation(sc, DistancePropagationConfig(clearance_penalty=0.75))
+    free = np.random.default_rng(seed).random((17, 23)) > 0.25
+    expected = np.zeros(free.shape)
+    for r, c in np.argwhere(free):
+        window = [(r + dr, c + dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1)]
+        if any(not (0 <= y < 17 and 0 <= x < 23) or not free[y, x] for y, x in window):
+            expected[r, c] = 0.75
+    assert np.array_equal(policy._penalty(free), expected)
+    assert DistancePropagation(sc, DistancePropagationConfig())._penalty(free) is None

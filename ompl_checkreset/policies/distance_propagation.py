@@ -20,13 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.baselines.distance_propagation import (
-    descend,
-    distance_field,
-    jacobi_sweep,
-    move_costs,
-    shift,
-)
+from ompl_checkreset.baselines.distance_propagation import Propagator, descend, distance_field
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static
 from ompl_checkreset.policies.base import PolicyStats
@@ -74,6 +68,8 @@ class DistancePropagation:
         self._goal_cell = (gx, gy)
         self._target = np.zeros((h, w), dtype=bool)
         self._target[gy, gx] = True
+        # The dynamic system's state: the field, its barriers, preallocated sweep buffers.
+        self._field = Propagator(self._target)
         self._values: NDArray | None = None
         self._last_free: NDArray | None = None
 
@@ -92,17 +88,15 @@ class DistancePropagation:
         free[self._goal_cell[1], self._goal_cell[0]] |= self._static_free[self._goal_cell[1], self._goal_cell[0]]
         return free
 
-    def _costs(self, free: NDArray[np.bool_]) -> list[NDArray]:
-        costs = move_costs(free)
-        if self.config.clearance_penalty > 0:
-            blocked = ~free
-            near = np.zeros_like(free)
-            for dr in (-1, 0, 1):
-                for dc in (-1, 0, 1):
-                    near |= shift(blocked, dr, dc, True)
-            penalty = np.where(near & free, self.config.clearance_penalty, 0.0)
-            costs = [c + penalty for c in costs]
-        return costs
+    def _penalty(self, free: NDArray[np.bool_]) -> NDArray | None:
+        """The clearance variant's extra cost of stepping into each cell: ``clearance_penalty``
+        on free cells with a barrier (or the map's edge) among their 8 neighbours; ``None`` when off."""
+        if self.config.clearance_penalty <= 0:
+            return None
+        blocked = np.pad(~free, 1, constant_values=True)
+        rows = blocked[:, :-2] | blocked[:, 1:-1] | blocked[:, 2:]
+        near = rows[:-2] | rows[1:-1] | rows[2:]
+        return np.where(near & free, self.config.clearance_penalty, 0.0)
 
     def begin(self, t: float, robot_xy: NDArray, sensor: Sensor) -> None:
         """The initial survey and a converged field."""
@@ -110,10 +104,12 @@ class DistancePropagation:
         free = self._free_now(obs.positions)
         t0 = time.perf_counter()
         if self.config.clearance_penalty > 0:
-            self._values, _ = distance_field(free, [self._goal_cell], sweeps=2 * (free.shape[0] + free.shape[1]))
+            values, _ = distance_field(free, [self._goal_cell], sweeps=2 * (free.shape[0] + free.shape[1]))
         else:
-            self._values, _ = distance_field(free, [self._goal_cell])
-        self._values = np.where(free, self._values, np.inf)
+            values, _ = distance_field(free, [self._goal_cell])
+        self._field.set_free(free)
+        self._field.load(values)  # barrier cells held at inf
+        self._values = self._field.field
         self.stats.planning_times_s.append(time.perf_counter() - t0)
         self.stats.planning_steps.append(0)
         self._last_free = np.asarray(robot_xy, dtype=float).copy()
@@ -125,9 +121,9 @@ class DistancePropagation:
         self.stats.checks += 1
         t0 = time.perf_counter()
         free = self._free_now(obs.positions)
-        costs = self._costs(free)
-        for _ in range(self.config.sweeps_per_step):
-            self._values = jacobi_sweep(self._values, costs, self._target)
+        self._field.set_free(free, self._penalty(free))
+        self._field.sweep(self.config.sweeps_per_step)
+        self._values = self._field.field
         self.stats.planning_times_s.append(time.perf_counter() - t0)
         self.stats.planning_steps.append(round(t / sc.dt))
         reach = sc.robot_speed * sc.dt
