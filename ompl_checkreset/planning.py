@@ -295,15 +295,19 @@ def _roomy(blocked: NDArray[np.bool_], k: int, pts: NDArray) -> NDArray[np.bool_
     """Whether each point's sub-cell and its 8 neighbours are free (neighbours
     beyond the raster ignored): a planner can then reach it from several
     directions, not only along a knife edge."""
-    r, c, inside = _cells(blocked, k, pts)
     rows, cols = blocked.shape
-    ok = inside.copy()
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            rr, cc = r + dr, c + dc
-            there = (rr >= 0) & (rr < rows) & (cc >= 0) & (cc < cols)
-            ok[there] &= ~blocked[rr[there], cc[there]]
-    return ok
+    if len(pts) == 1:
+        # One point (the common call): plain floats and one 3 x 3 slice.
+        x, y = float(pts[0, 0]) * k, float(pts[0, 1]) * k
+        if not (x >= 0 and y >= 0 and x <= cols and y <= rows):
+            return np.zeros(1, dtype=bool)
+        r, c = min(math.floor(y), rows - 1), min(math.floor(x), cols - 1)
+        return np.array([not blocked[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2].any()])
+    r, c, inside = _cells(blocked, k, pts)
+    # A neighbour beyond the raster, clipped back in, is the point's own row or column: one of the 9.
+    d = np.array([-1, 0, 1])
+    near = blocked[np.clip(r[:, None, None] + d[:, None], 0, rows - 1), np.clip(c[:, None, None] + d, 0, cols - 1)]
+    return inside & ~near.any(axis=(1, 2))
 
 
 def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> NDArray[np.float64] | None:
