@@ -74,6 +74,7 @@ def jacobi_sweep(values: NDArray, costs: list[NDArray[np.float64]], target_mask:
 
 
 _INF_BITS = np.uint64(0x7FF0000000000000)  # the bit pattern of +inf (0 is +0.0)
+CHUNK_CELLS = 16384  # cells per chunk of a sweep: 7 arrays of it (900 kB) stay in a 1 MB L2 cache
 
 
 def _inf_where_not(mask: NDArray[np.bool_], out: NDArray[np.float64], scratch: NDArray[np.bool_]) -> None:
@@ -114,7 +115,6 @@ class Propagator:
         n = (h + 2) * W
         # Cells swept: flat [lo, hi), padded rows 1..h (their side padding swept too: it stays inf).
         self._lo, self._hi = lo, hi = W + 1, n - W - 1
-        m = hi - lo
         self._free = np.zeros(n, dtype=bool)  # padded free mask (border: barrier)
         self._scratch_n = np.zeros(n, dtype=bool)
         self._block = np.zeros(n, dtype=bool)  # block[j]: the 2 x 2 block with top-left j is free
@@ -124,8 +124,13 @@ class Propagator:
         self._diag_cost: NDArray | None = None  # per cell sqrt 2 + penalty; None: folded into the mask
         self._vals = [np.full(n, np.inf), np.full(n, np.inf)]
         self._cur = 0
-        self._s, self._d, self._t = np.empty(m), np.empty(m), np.empty(m)
+        # Swept in chunks of rows small enough for the working set to stay in cache.
+        rows = max(1, CHUNK_CELLS // W)
+        self._chunks = [(a, min(a + rows * W, hi)) for a in range(lo, hi, rows * W)]
+        size = self._chunks[0][1] - self._chunks[0][0]
+        self._s, self._d, self._t = np.empty(size), np.empty(size), np.empty(size)
         self._wv = np.full(n, np.inf)
+        self._incoming = np.zeros(n, dtype=bool)  # set_free's new mask (its border stays False)
         padded_targets = np.zeros((h + 2, W), dtype=bool)
         padded_targets[1:-1, 1:-1] = target_mask
         self._targets = np.flatnonzero(padded_targets)
@@ -136,19 +141,24 @@ class Propagator:
     def _grid(self, a: NDArray) -> NDArray:
         return a.reshape(self.shape[0] + 2, self._W)[1:-1, 1:-1]
 
-    def _make_views(self, k: int) -> tuple:
-        lo, hi, W = self._lo, self._hi, self._W
-        v, out, wv = self._vals[k], self._vals[1 - k], self._wv
-        dm = self._diag_mask
+    def _make_views(self, k: int) -> list[tuple]:
+        """Per chunk: the views one sweep from buffer ``k`` into the other reads and writes."""
+        W = self._W
+        v, out, wv, dm = self._vals[k], self._vals[1 - k], self._wv, self._diag_mask
+        views = []
+        for a, b in self._chunks:
 
-        def at(a, o):
-            return a[lo + o : hi + o]
+            def at(x, o, a=a, b=b):
+                return x[a + o : b + o]
 
-        straight = tuple(tuple(at(src, o) for o in (-1, 1, -W, W)) for src in (v, wv))
-        # Diagonal into i from i + o is allowed when the 2 x 2 block spanned by
-        # the two cells is free: its top-left is i + b.
-        diag = tuple((at(v, o), at(dm, b)) for o, b in ((-W - 1, -W - 1), (-W + 1, -W), (W - 1, -1), (W + 1, 0)))
-        return straight, diag, at(out, 0), at(self._straight, 0)
+            m = b - a
+            straight = tuple(tuple(at(src, o) for o in (-1, 1, -W, W)) for src in (v, wv))
+            # A diagonal into i from i + o is allowed when the 2 x 2 block the two cells
+            # span is free: its top-left is i + q.
+            diag = tuple((at(v, o), at(dm, q)) for o, q in ((-W - 1, -W - 1), (-W + 1, -W), (W - 1, -1), (W + 1, 0)))
+            views.append((straight, diag, at(out, 0), at(self._straight, 0), self._s[:m], self._d[:m], self._t[:m],
+                          (a - self._lo, b - self._lo)))
+        return views
 
     @property
     def field(self) -> NDArray[np.float64]:
@@ -171,10 +181,9 @@ class Propagator:
             self._grid(fp)[...] = free
             changed = None
         else:
-            new = self._scratch_n
-            new.fill(False)
+            new = self._incoming
             self._grid(new)[...] = free
-            changed = np.flatnonzero(new != fp)
+            changed = np.flatnonzero(new != fp)  # interior cells only: the borders never change
             if len(changed) > n // 16:
                 fp[...] = new
                 changed = None
@@ -194,8 +203,8 @@ class Propagator:
         else:
             self._hold[changed] = np.where(fp[changed], 0.0, np.inf)
             self._straight[changed] = self._hold[changed] + 1.0
-            blocks = np.unique(np.concatenate([changed, changed - 1, changed - W, changed - W - 1]))
-            blocks = blocks[(blocks >= 0) & (blocks < n - W - 1)]
+            # The blocks holding a changed cell (repeats are harmless: the same value is written).
+            blocks = np.concatenate([changed, changed - 1, changed - W, changed - W - 1])
             ok = fp[blocks] & fp[blocks + 1] & fp[blocks + W] & fp[blocks + W + 1]
             self._block[blocks] = ok
             self._diag_mask[blocks] = np.where(ok, SQRT2 if fold else 0.0, np.inf)
@@ -225,30 +234,29 @@ class Propagator:
         """Run ``sweeps`` whole-grid Jacobi sweeps."""
         if not self._ready:
             raise RuntimeError("call set_free before sweep")
+        diag_cost = self._diag_cost
         for _ in range(sweeps):
             k = self._cur
-            straight, diag, out, straight_cost = self._views[k]
             if self._leaky:
                 np.add(self._vals[k], self._hold, out=self._wv)
-                a, b, c, d = straight[1]
-            else:
-                a, b, c, d = straight[0]
-            s, dd, t = self._s, self._d, self._t
-            np.minimum(a, b, out=s)
-            np.minimum(s, c, out=s)
-            np.minimum(s, d, out=s)
-            np.add(s, straight_cost, out=s)
-            (v0, m0), (v1, m1), (v2, m2), (v3, m3) = diag
-            np.add(v0, m0, out=dd)
-            np.add(v1, m1, out=t)
-            np.minimum(dd, t, out=dd)
-            np.add(v2, m2, out=t)
-            np.minimum(dd, t, out=dd)
-            np.add(v3, m3, out=t)
-            np.minimum(dd, t, out=dd)
-            if self._diag_cost is not None:
-                np.add(dd, self._diag_cost, out=dd)
-            np.minimum(s, dd, out=out)
+            src = 1 if self._leaky else 0
+            for straight, diag, out, straight_cost, s, dd, t, (ca, cb) in self._views[k]:
+                a, b, c, d = straight[src]
+                np.minimum(a, b, out=s)
+                np.minimum(s, c, out=s)
+                np.minimum(s, d, out=s)
+                np.add(s, straight_cost, out=s)
+                (v0, m0), (v1, m1), (v2, m2), (v3, m3) = diag
+                np.add(v0, m0, out=dd)
+                np.add(v1, m1, out=t)
+                np.minimum(dd, t, out=dd)
+                np.add(v2, m2, out=t)
+                np.minimum(dd, t, out=dd)
+                np.add(v3, m3, out=t)
+                np.minimum(dd, t, out=dd)
+                if diag_cost is not None:
+                    np.add(dd, diag_cost[ca:cb], out=dd)
+                np.minimum(s, dd, out=out)
             self._vals[1 - k][self._targets] = 0.0
             self._cur = 1 - k
 
@@ -258,7 +266,11 @@ class Propagator:
 
 
 def _grid_graph(free: NDArray[np.bool_]):
-    """The 8-connected, no-corner-cutting grid graph of ``free`` (padded flat indexing), as CSR."""
+    """The 8-connected, no-corner-cutting grid graph of ``free`` as CSR, in padded flat indexing.
+
+    Every swept cell has 8 edge slots, one per move; a move that is not
+    allowed weighs ``inf`` (Dijkstra with a finite ``limit`` never takes it).
+    """
     from scipy.sparse import csr_array
 
     h, w = free.shape
@@ -268,25 +280,23 @@ def _grid_graph(free: NDArray[np.bool_]):
     f = fp.ravel()
     n = f.size
     lo, hi = W + 1, n - W - 1
-    ok = np.empty((hi - lo, 8), dtype=bool)
+    m = hi - lo
+    weights = np.empty((m, 8))
     here = f[lo:hi]
-    offsets = np.empty(8, dtype=np.int64)
-    steps = np.empty(8)
+    offsets = np.empty(8, dtype=np.int32)
     for k, (dr, dc, step) in enumerate(MOVES):
         o = dr * W + dc
-        a = here & f[lo + o : hi + o]
+        ok = here & f[lo + o : hi + o]
         if dr and dc:
-            a &= f[lo + dr * W : hi + dr * W] & f[lo + dc : hi + dc]
-        ok[:, k] = a
-        offsets[k], steps[k] = o, step
-    counts = ok.sum(axis=1)
-    indptr = np.zeros(n + 1, dtype=np.int32)
-    np.cumsum(counts, out=indptr[lo + 1 : hi + 1])
-    indptr[hi + 1 :] = indptr[hi]
-    rows, ks = np.nonzero(ok)
-    indices = (rows + lo + offsets[ks]).astype(np.int32)
-    g = csr_array((steps[ks], indices, indptr), shape=(n, n))
-    return g, W
+            ok &= f[lo + dr * W : hi + dr * W] & f[lo + dc : hi + dc]
+        weights[:, k] = np.where(ok, step, np.inf)
+        offsets[k] = o
+    indices = np.arange(lo, hi, dtype=np.int32)[:, None] + offsets
+    indptr = np.empty(n + 1, dtype=np.int32)
+    indptr[: lo + 1] = 0
+    indptr[lo + 1 : hi + 1] = np.arange(8, 8 * m + 1, 8, dtype=np.int32)
+    indptr[hi + 1 :] = 8 * m
+    return csr_array((weights.ravel(), indices.ravel(), indptr), shape=(n, n)), W
 
 
 def _hops_bound(pred: NDArray, reached: NDArray[np.bool_]) -> int:
@@ -325,7 +335,8 @@ def _fixed_point(free: NDArray[np.bool_], target_mask: NDArray[np.bool_]) -> tup
     sources = np.flatnonzero(padded_targets)
     if not len(sources):
         return np.full((h, w), np.inf), 0
-    dist, pred, _ = dijkstra(g, indices=sources, min_only=True, return_predecessors=True)
+    dist, pred, _ = dijkstra(g, indices=sources, min_only=True, return_predecessors=True,
+                             limit=np.finfo(float).max)
     hops = _hops_bound(pred, np.isfinite(dist))
     return dist.reshape(h + 2, W)[1:-1, 1:-1].copy(), hops
 
