@@ -92,27 +92,33 @@ def segments_hit_static(
     lo_x = np.floor(np.minimum(pa[:, 0], pb[:, 0]) - radius).astype(int)
     lo_y = np.floor(np.minimum(pa[:, 1], pb[:, 1]) - radius).astype(int)
     span = int(np.ceil(1.0 + 2.0 * radius)) + 1
+    # Every cell a piece can reach: offsets (ox, oy) in [0, span]^2 from its corner (lo_x, lo_y).
+    off_y, off_x = np.divmod(np.arange((span + 1) ** 2), span + 1)
     piece_hit = np.zeros(len(pa), dtype=bool)
-    for oy in range(span + 1):
-        for ox in range(span + 1):
-            cx, cy = lo_x + ox, lo_y + oy
-            inside = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
-            cand = np.zeros(len(pa), dtype=bool)
-            cand[inside] = blocked[cy[inside], cx[inside]]
-            if not cand.any():
-                continue
-            ax, ay, bx, by = pa[cand, 0], pa[cand, 1], pb[cand, 0], pb[cand, 1]
-            fx, fy = cx[cand].astype(float), cy[cand].astype(float)
-            if radius > 0:
-                d = np.minimum(point_square_dist(ax, ay, fx, fy), point_square_dist(bx, by, fx, fy))
-                for qx, qy in ((fx, fy), (fx + 1, fy), (fx, fy + 1), (fx + 1, fy + 1)):
-                    d = np.minimum(d, _point_segment_dist(qx, qy, ax, ay, bx, by))
-                bad = d < radius
-            else:
-                bad = np.zeros(len(ax), dtype=bool)
-            bad |= _crosses_open_square(ax, ay, bx, by, fx, fy)
-            piece_hit[np.flatnonzero(cand)[bad]] = True
-    np.logical_or.at(hit, owner, piece_hit)
+    # All (piece, blocked cell) pairs of a chunk of pieces at once, then one pass of exact tests.
+    per = max(1, (1 << 18) // len(off_x))
+    for i0 in range(0, len(pa), per):
+        cx = lo_x[i0 : i0 + per, None] + off_x
+        cy = lo_y[i0 : i0 + per, None] + off_y
+        inside = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
+        cand = np.zeros(cx.shape, dtype=bool)
+        cand[inside] = blocked[cy[inside], cx[inside]]
+        piece, cell = np.nonzero(cand)
+        if len(piece) == 0:
+            continue
+        fx, fy = cx[piece, cell].astype(float), cy[piece, cell].astype(float)
+        piece += i0
+        ax, ay, bx, by = pa[piece, 0], pa[piece, 1], pb[piece, 0], pb[piece, 1]
+        if radius > 0:
+            d = np.minimum(point_square_dist(ax, ay, fx, fy), point_square_dist(bx, by, fx, fy))
+            for qx, qy in ((fx, fy), (fx + 1, fy), (fx, fy + 1), (fx + 1, fy + 1)):
+                d = np.minimum(d, _point_segment_dist(qx, qy, ax, ay, bx, by))
+            bad = d < radius
+        else:
+            bad = np.zeros(len(ax), dtype=bool)
+        bad |= _crosses_open_square(ax, ay, bx, by, fx, fy)
+        piece_hit[piece[bad]] = True
+    hit[owner[piece_hit]] = True
     return hit
 
 

@@ -8,11 +8,55 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
+from ompl_checkreset.geometry import (
+    _crosses_open_square,
+    _in_bounds,
+    _point_segment_dist,
+    _split_long,
+    discs_hit_static,
+    point_square_dist,
+    segments_hit_static,
+)
 from ompl_checkreset.scenario import Scenario
 from ompl_checkreset.world import World
 
 SEEDS = st.integers(min_value=0, max_value=2**32 - 1)
+
+
+def reference_segments_hit_static(p0, p1, radius, blocked):
+    """``segments_hit_static`` as it was: one pass over the pieces per cell offset."""
+    a = np.asarray(p0, dtype=float).reshape(-1, 2)
+    b = np.asarray(p1, dtype=float).reshape(-1, 2)
+    h, w = blocked.shape
+    hit = ~(_in_bounds(a, radius, (h, w)) & _in_bounds(b, radius, (h, w)))
+    if not blocked.any() or len(a) == 0:
+        return hit
+    pa, pb, owner = _split_long(a, b, 1.0)
+    lo_x = np.floor(np.minimum(pa[:, 0], pb[:, 0]) - radius).astype(int)
+    lo_y = np.floor(np.minimum(pa[:, 1], pb[:, 1]) - radius).astype(int)
+    span = int(np.ceil(1.0 + 2.0 * radius)) + 1
+    piece_hit = np.zeros(len(pa), dtype=bool)
+    for oy in range(span + 1):
+        for ox in range(span + 1):
+            cx, cy = lo_x + ox, lo_y + oy
+            inside = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
+            cand = np.zeros(len(pa), dtype=bool)
+            cand[inside] = blocked[cy[inside], cx[inside]]
+            if not cand.any():
+                continue
+            ax, ay, bx, by = pa[cand, 0], pa[cand, 1], pb[cand, 0], pb[cand, 1]
+            fx, fy = cx[cand].astype(float), cy[cand].astype(float)
+            if radius > 0:
+                d = np.minimum(point_square_dist(ax, ay, fx, fy), point_square_dist(bx, by, fx, fy))
+                for qx, qy in ((fx, fy), (fx + 1, fy), (fx, fy + 1), (fx + 1, fy + 1)):
+                    d = np.minimum(d, _point_segment_dist(qx, qy, ax, ay, bx, by))
+                bad = d < radius
+            else:
+                bad = np.zeros(len(ax), dtype=bool)
+            bad |= _crosses_open_square(ax, ay, bx, by, fx, fy)
+            piece_hit[np.flatnonzero(cand)[bad]] = True
+    np.logical_or.at(hit, owner, piece_hit)
+    return hit
 
 
 class ReferenceWorld(World):
@@ -29,7 +73,7 @@ class ReferenceWorld(World):
         blocked, r = self.scenario.blocked, self._wall_radius
 
         def valid_moves(p0, p1):
-            return ~segments_hit_static(p0, p1, r, blocked)
+            return ~reference_segments_hit_static(p0, p1, r, blocked)
 
         if self.scenario.obstacle_motion == "random-walk":
             from ompl_checkreset.world import _DIRECTIONS
@@ -55,7 +99,7 @@ class ReferenceWorld(World):
                 else:
                     self.velocities[i] = -self.velocities[i]
                     new[i] = p[i]
-        assert not discs_hit_static(new, r, blocked).any()
+        assert not reference_segments_hit_static(new, new, r, blocked).any()
         self.positions = new
         self.steps += 1
         return new
@@ -110,3 +154,18 @@ def test_any_blocked_changes_nothing_but_the_work(seed):
     assert np.array_equal(segments_hit_static(p0, p1, r, blocked, any_blocked=bool(blocked.any())), want)
     assert np.array_equal(discs_hit_static(p0, r, blocked, any_blocked=bool(blocked.any())),
                           discs_hit_static(p0, r, blocked))
+
+
+@settings(max_examples=300, deadline=None)
+@given(SEEDS)
+def test_segments_hit_static_as_the_loop_over_cell_offsets(seed):
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 16)), int(rng.integers(1, 16))
+    blocked = rng.random((h, w)) < rng.choice([0.05, 0.2, 0.5])
+    m = int(rng.integers(0, 40))
+    p0 = rng.uniform(-2, max(h, w) + 2, (m, 2))
+    p1 = p0 + rng.uniform(-1, 1, (m, 2)) * rng.choice([0.0, 0.5, 3.0, 10.0])
+    if rng.random() < 0.3:  # on cell edges and corners: touches
+        p0, p1 = np.round(p0 * 2) / 2, np.round(p1 * 2) / 2
+    r = float(rng.choice([0.0, 0.25, 0.5, 1.0, 2.5]))
+    assert np.array_equal(segments_hit_static(p0, p1, r, blocked), reference_segments_hit_static(p0, p1, r, blocked))
