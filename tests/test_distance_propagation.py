@@ -344,3 +344,37 @@ def test_clearance_penalty_marks_free_cells_next_to_a_barrier_or_the_edge(seed):
             expected[r, c] = 0.75
     assert np.array_equal(policy._penalty(free), expected)
     assert DistancePropagation(sc, DistancePropagationConfig())._penalty(free) is None
+
+
+def loop_free_now(policy, positions):
+    """The barrier layout one obstacle at a time (the policy's former loop), for reference."""
+    sc = policy.scenario
+    free = policy._static_free.copy()
+    reach = sc.max_obstacle_radius + sc.robot_radius
+    for x, y in positions:
+        c0, c1 = max(0, int(x - reach - 1)), min(sc.width, int(x + reach + 1) + 1)
+        r0, r1 = max(0, int(y - reach - 1)), min(sc.height, int(y + reach + 1) + 1)
+        xs = np.arange(c0, c1) + 0.5
+        ys = np.arange(r0, r1) + 0.5
+        near = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2 < reach * reach
+        free[r0:r1, c0:c1] &= ~near
+    gx, gy = policy._goal_cell
+    free[gy, gx] |= policy._static_free[gy, gx]
+    return free
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 40), st.integers(0, 2**32 - 1), st.sampled_from([0.3, 0.5, 1.2, 2.7]))
+def test_barrier_layout_equals_the_one_obstacle_at_a_time_loop(count, seed, radius):
+    from ompl_checkreset.policies.distance_propagation import DistancePropagation, DistancePropagationConfig
+
+    sc = ocr.preset("dense", seed=0, width=31, height=23, goal=(29.5, 21.5), obstacle_count=3, obstacle_radius=radius,
+                    spawn_clearance=1.0)
+    policy = DistancePropagation(sc, DistancePropagationConfig())
+    rng = np.random.default_rng(seed)
+    # Anywhere in the map (the former loop mis-slices a centre more than reach + 1 outside it), on cell
+    # borders and centres too.
+    positions = rng.uniform([0, 0], [31, 23], size=(count, 2))
+    positions[: count // 3] = np.round(positions[: count // 3] * 2) / 2
+    positions[count // 2 :][:1] = sc.goal  # one on the goal, which stays free
+    assert np.array_equal(policy._free_now(positions), loop_free_now(policy, positions))

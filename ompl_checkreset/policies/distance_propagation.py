@@ -74,17 +74,28 @@ class DistancePropagation:
         self._last_free: NDArray | None = None
 
     def _free_now(self, positions: NDArray) -> NDArray[np.bool_]:
-        """Free cells given the obstacles' true positions (centre discs touching none)."""
+        """Free cells given the obstacles' true positions (centre discs touching none).
+
+        Per obstacle, the cells of its window ``[int(x - reach - 1), int(x + reach + 1)]``
+        (clipped to the map) whose centre is within ``reach``; all obstacles at
+        once, with the same floating-point operations per cell as one at a time."""
         sc = self.scenario
         free = self._static_free.copy()
-        reach = sc.max_obstacle_radius + sc.robot_radius
-        for x, y in positions:
-            c0, c1 = max(0, int(x - reach - 1)), min(sc.width, int(x + reach + 1) + 1)
-            r0, r1 = max(0, int(y - reach - 1)), min(sc.height, int(y + reach + 1) + 1)
-            xs = np.arange(c0, c1) + 0.5
-            ys = np.arange(r0, r1) + 0.5
-            near = (xs[None, :] - x) ** 2 + (ys[:, None] - y) ** 2 < reach * reach
-            free[r0:r1, c0:c1] &= ~near
+        p = np.asarray(positions, dtype=float).reshape(-1, 2)
+        if len(p):
+            reach = sc.max_obstacle_radius + sc.robot_radius
+            x, y = p[:, :1], p[:, 1:]
+            # int() truncates toward zero, as np.trunc does.
+            c0 = np.maximum(0, np.trunc(x - reach - 1).astype(int))
+            c1 = np.minimum(sc.width, np.trunc(x + reach + 1).astype(int) + 1)
+            r0 = np.maximum(0, np.trunc(y - reach - 1).astype(int))
+            r1 = np.minimum(sc.height, np.trunc(y + reach + 1).astype(int) + 1)
+            cols = c0 + np.arange(max(0, int((c1 - c0).max())))  # (K, L)
+            rows = r0 + np.arange(max(0, int((r1 - r0).max())))  # (K, M)
+            near = ((cols + 0.5 - x) ** 2)[:, None, :] + ((rows + 0.5 - y) ** 2)[:, :, None] < reach * reach
+            near &= (cols < c1)[:, None, :] & (rows < r1)[:, :, None]
+            k, i, j = np.nonzero(near)
+            free[rows[k, i], cols[k, j]] = False
         free[self._goal_cell[1], self._goal_cell[0]] |= self._static_free[self._goal_cell[1], self._goal_cell[0]]
         return free
 
