@@ -41,6 +41,9 @@ if TYPE_CHECKING:  # the names of _LAZY, for type checkers and editors ("X as X"
     from ompl_checkreset.simulation import Simulation as Simulation
     from ompl_checkreset.trace import Trace as Trace
 
+# The package's version, read by setuptools at build time (pyproject.toml: [tool.setuptools.dynamic]).
+__version__ = "0.1.0"
+
 # Public name -> the module it is imported from. To add a name: one line here, one
 # import in the TYPE_CHECKING block above (tests/test_imports.py checks that they agree).
 _LAZY: dict[str, str] = {
