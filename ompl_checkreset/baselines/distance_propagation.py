@@ -335,8 +335,11 @@ def _fixed_point(free: NDArray[np.bool_], target_mask: NDArray[np.bool_]) -> tup
     sources = np.flatnonzero(padded_targets)
     if not len(sources):
         return np.full((h, w), np.inf), 0
-    dist, pred, _ = dijkstra(g, indices=sources, min_only=True, return_predecessors=True,
-                             limit=np.finfo(float).max)
+    limit = np.finfo(float).max  # finite: an inf-weight slot (a move not allowed) is never taken
+    if len(sources) == 1:  # scipy's single-source search is a third faster than its multi-source one
+        dist, pred = dijkstra(g, indices=sources[0], return_predecessors=True, limit=limit)
+    else:
+        dist, pred, _ = dijkstra(g, indices=sources, min_only=True, return_predecessors=True, limit=limit)
     hops = _hops_bound(pred, np.isfinite(dist))
     return dist.reshape(h + 2, W)[1:-1, 1:-1].copy(), hops
 
