@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
+from ompl_checkreset.geometry import _in_bounds, discs_hit_static, segments_hit_static
 from ompl_checkreset.scenario import Scenario
 
 # The paper's grid moves: the 8 compass directions plus staying put.
@@ -90,6 +90,7 @@ class World:
         self._has_map = bool(self._blocked.any())
         self._moves = _DIRECTIONS[None, :, :] * (self.speeds * scenario.dt)[:, None, None]  # (N, 9, 2)
         self._rows = np.arange(n)
+        self._stay_is_zero = bool(np.all(self._moves[:, 0] == 0.0))  # speeds * dt finite
         h, w = self._blocked.shape
         self._box_hi = np.array([w - self._wall_radius, h - self._wall_radius])
 
@@ -114,13 +115,14 @@ class World:
                 # (the comparisons of geometry._in_bounds, per coordinate).
                 r = self._wall_radius
                 inside = (cand >= r) & (cand <= self._box_hi)
-                here = (p >= r) & (p <= self._box_hi)
-                valid = inside[..., 0] & inside[..., 1] & (here[:, 0] & here[:, 1])[:, None]
+                valid = inside[..., 0] & inside[..., 1]
+                # The start of every move, p, in the box: move 0 ends at p + 0.0, which is p.
+                valid &= valid[:, :1] if self._stay_is_zero else _in_bounds(p, r, self._blocked.shape)[:, None]
             valid[:, 0] = True
-            # The j-th valid move with j uniform in [0, count): one draw per obstacle.
-            bits = np.packbits(valid, axis=1, bitorder="little")
-            mask = bits[:, 0] | (bits[:, 1].astype(np.intp) << 8)
-            j = np.floor(self._rng.random(n) * _MASK_COUNT[mask]).astype(int)
+            # The j-th valid move with j uniform in [0, count): one draw per obstacle; the 9 bits
+            # as one little-endian 16-bit mask index the tables. u * count >= 0, so the cast floors.
+            mask = np.packbits(valid, axis=1, bitorder="little").view("<u2")[:, 0]
+            j = (self._rng.random(n) * _MASK_COUNT[mask]).astype(np.intp)
             new = cand[self._rows, _MASK_PICK[mask, j]]
         else:
             new = p + self.velocities * dt

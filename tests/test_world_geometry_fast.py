@@ -131,6 +131,8 @@ def test_world_steps_as_the_reference_does(seed):
     sc = random_scenario(rng)
     stream = int(rng.integers(0, 2**31))
     fast, ref = World(sc, np.random.default_rng(stream)), ReferenceWorld(sc, np.random.default_rng(stream))
+    if rng.random() < 0.3:
+        fast._stay_is_zero = False  # the explicit test of the start (for speeds * dt not finite) agrees too
     for _ in range(60):
         a, b = fast.step(), ref.step()
         assert np.array_equal(a, b)
