@@ -8,8 +8,10 @@ seed it is given *before* building any OMPL object, so a plan is a pure
 function of its inputs and that seed; callers draw a fresh seed per replan
 from the episode's stream, so a retry does not replay the same samples.
 Non-anytime planners stop at their first solution; anytime planners stop at
-an iteration count. The wall-clock budget is a safety net only: when it is
-what stopped a planner, the result is flagged ``hit_time_budget``.
+an iteration count, their own by default (``PlannerSpec.iterations``: RRT* and
+its informed variants 1000, so a ``paper`` episode plans in seconds, not
+minutes). The wall-clock budget is a safety net only: when it is what
+stopped a planner, the result is flagged ``hit_time_budget``.
 
 Objectives: by default OMPL's own (path length; nothing is installed, so a
 ``"length"`` plan is the plan this bridge always made). ``objective =
@@ -56,6 +58,10 @@ class PlannerSpec:
         note: one line for ``ompl-checkreset planners``.
         optimizing: its search uses the optimization objective (measured: the
             others never call it, so ``objective="clearance"`` is refused for them).
+        iterations: the default of ``PlannerConfig.max_iterations``: where an
+            anytime planner stops, where any other gives up.
+        budget_s: the default of ``PlannerConfig.budget_s``: a safety net,
+            except for threaded planners, which only the wall clock stops.
     """
 
     name: str
@@ -64,6 +70,8 @@ class PlannerSpec:
     crashes: bool = False
     note: str = ""
     optimizing: bool = False
+    iterations: int = 5000
+    budget_s: float = 10.0
 
 
 PLANNERS: dict[str, PlannerSpec] = {
@@ -76,13 +84,19 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("LBKPIECE1", note="lazy bidirectional KPIECE (OMPL's SimpleSetup default)"),
         PlannerSpec("FMT", optimizing=True, note="fast marching tree over a fixed sample set"),
         PlannerSpec("BFMT", optimizing=True, note="bidirectional FMT"),
-        PlannerSpec("RRTstar", anytime=True, optimizing=True, note="asymptotically optimal RRT*"),
-        PlannerSpec("InformedRRTstar", anytime=True, optimizing=True, note="RRT* with informed sampling"),
-        PlannerSpec("SORRTstar", anytime=True, optimizing=True, note="sorted informed RRT*"),
+        # The RRT* family: about 0.5 ms per iteration on paper (a Python validity callback per motion), so
+        # 1000 iterations per solve, 5 to 10 s per paper episode (5000 took 30 s, and past the bench's
+        # 120 s episode timeout on a loaded machine); their paths are within 0.1 % of the straight line.
+        PlannerSpec("RRTstar", anytime=True, optimizing=True, iterations=1000, note="asymptotically optimal RRT*"),
+        PlannerSpec("InformedRRTstar", anytime=True, optimizing=True, iterations=1000,
+                    note="RRT* with informed sampling"),
+        PlannerSpec("SORRTstar", anytime=True, optimizing=True, iterations=1000, note="sorted informed RRT*"),
         PlannerSpec("BITstar", anytime=True, optimizing=True, note="batch informed trees"),
         PlannerSpec("PRM", anytime=True, optimizing=True, threaded=True,
                     note="probabilistic roadmap (threaded: not reproducible)"),
-        PlannerSpec("PRMstar", anytime=True, optimizing=True, threaded=True, note="PRM* (threaded: not reproducible)"),
+        # Threaded and optimizing: only the wall clock stops it, so its whole budget goes into every solve.
+        PlannerSpec("PRMstar", anytime=True, optimizing=True, threaded=True, budget_s=0.5,
+                    note="PRM* (threaded: not reproducible; 0.5 s per solve)"),
         PlannerSpec("AORRTC", anytime=True, optimizing=True, crashes=True,
                     note="segfaults or spins forever on the 500 x 500 world, and on re-solve, in ompl 2.0.1"),
     )
@@ -129,10 +143,15 @@ class PlannerConfig:
     Attributes:
         planner: registry name.
         max_iterations: termination-condition evaluations before giving up
-            (non-anytime planners) or stopping (anytime planners).
+            (non-anytime planners) or stopping (anytime planners); ``None``
+            (the default): the planner's own (``PlannerSpec.iterations``:
+            5000, 1000 for RRTstar, InformedRRTstar and SORRTstar). Always an
+            int once constructed.
         budget_s: wall-clock safety cap per solve, seconds. Only a safety
             net (a run it stops is not reproducible; a warning is logged):
-            the iteration count is what ends a solve normally.
+            the iteration count is what ends a solve normally. ``None`` (the
+            default): the planner's own (``PlannerSpec.budget_s``: 10 s, 0.5 s
+            for PRMstar, which only the wall clock stops).
         resolution: motion-checking step, cells.
         simplify: ``"reduce"`` (OMPL's reduceVertices), ``"partial"``
             (reduceVertices, partialShortcutPath, reduceVertices), ``"max"``
@@ -156,8 +175,8 @@ class PlannerConfig:
     """
 
     planner: str = DEFAULT_PLANNER
-    max_iterations: int = 5000
-    budget_s: float = 10.0
+    max_iterations: int | None = None
+    budget_s: float | None = None
     resolution: float = 0.25
     simplify: str = "reduce"
     objective: str = "length"
@@ -165,7 +184,12 @@ class PlannerConfig:
     clearance_scale: float = 20.0
 
     def __post_init__(self) -> None:
-        planner_spec(self.planner)
+        spec = planner_spec(self.planner)
+        # None: the planner's own budgets (frozen, so set through object.__setattr__).
+        if self.max_iterations is None:
+            object.__setattr__(self, "max_iterations", spec.iterations)
+        if self.budget_s is None:
+            object.__setattr__(self, "budget_s", spec.budget_s)
         if self.max_iterations < 1:
             raise ConfigError("max_iterations", f"must be >= 1, got {self.max_iterations}")
         if not self.budget_s > 0:
@@ -273,6 +297,25 @@ class Budget:
             ob.PlannerTerminationCondition(stop), timed)
 
 
+def seed_ompl(seed: int) -> None:
+    """Reseed OMPL's RNG (``ou.RNG.setSeed``) for the OMPL objects built next, without its false alarm.
+
+    From the second call in a process on, OMPL logs "Random number generation
+    already started. Changing seed now will not lead to deterministic
+    sampling." at ERROR level. The reseed still takes effect: it reseeds the
+    generator that every RNG built afterwards (the new planner's samplers)
+    draws its own seed from, which is what makes a solve a pure function of
+    its seed here (tests/test_trace_corpus.py). So OMPL's log is muted for
+    that one call, and only that call.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(level)
+
+
 def set_ompl_verbosity(verbose: bool) -> None:
     """Silence OMPL's console output (its default level is DEBUG) unless ``verbose``.
 
@@ -355,7 +398,7 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
         return PlanResult(PlanStatus.INVALID_GOAL, empty, time.perf_counter() - t_begin)
 
     # Seed before any OMPL object exists: samplers built below draw from it.
-    ou.RNG.setSeed(int(seed))
+    seed_ompl(seed)
     space = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     for i in range(2):
