@@ -189,8 +189,8 @@ def worlds_and_steps(draw):
     start = np.where(rng.random((h, w)) < 0.3, np.inf, rng.random((h, w)) * 20)
     steps = []
     free = rng.random((h, w)) >= density
-    for _ in range(draw(st.integers(1, 5))):
-        if draw(st.booleans()):
+    for _ in range(draw(st.integers(1, 8))):
+        if draw(st.integers(0, 3)) == 0:
             free = rng.random((h, w)) >= density
         else:  # a few cells flip, as when obstacles move a little
             free = free.copy()
@@ -199,17 +199,19 @@ def worlds_and_steps(draw):
         if draw(st.booleans()):
             free |= targets  # the policy keeps its target free; a covered target must work too
         penalty = None
-        if draw(st.booleans()):
+        if draw(st.integers(0, 3)) == 0:
             penalty = np.where(free & (rng.random((h, w)) < 0.5), draw(st.sampled_from([0.25, 0.7, 3.0])), 0.0)
-        steps.append((free, penalty, draw(st.integers(1, 3))))
+        steps.append((free, penalty, draw(st.integers(1, 4))))
     return targets, start, steps
 
 
 @settings(max_examples=300, deadline=None)
-@given(worlds_and_steps())
-def test_propagator_sweeps_equal_the_reference_sweep_bit_for_bit(case):
+@given(worlds_and_steps(), st.sampled_from([None, 0, 10, 10**6]))
+def test_propagator_sweeps_equal_the_reference_sweep_bit_for_bit(case, sparse_limit):
     targets, start, steps = case
-    prop = Propagator(targets)
+    # sparse_limit: None, the default (whole-grid sweeps on grids this small); 10**6: sweep only the
+    # cells that can change whenever they are known; 10: sometimes.
+    prop = Propagator(targets, sparse_limit)
     prop.set_free(steps[0][0])
     prop.load(start)
     ref = start

@@ -101,13 +101,20 @@ class Propagator:
       moment they become barriers, so a straight move needs no mask; a
       diagonal is masked by its 2 x 2 block being free (no corner cutting);
     * between :meth:`set_free` calls only the cells whose freedom changed
-      (and the blocks around them) are updated.
+      (and the blocks around them) are updated;
+    * a cell's new value depends only on its 3 x 3 neighbourhood, so when few
+      cells changed (their values in the last sweep, or their freedom since)
+      a sweep recomputes only the cells within one of them (at most
+      ``sparse_limit``; the default leaves grids under about 160 x 160 to
+      whole-grid sweeps) and every other cell keeps its value, as a
+      whole-grid sweep would leave it. With a per-cell penalty or a target
+      that is a barrier every sweep is whole-grid.
 
     The field is :attr:`field` (``[H, W]``, a view into the buffers, valid
     until the next :meth:`sweep`, :meth:`set_free` or :meth:`load`).
     """
 
-    def __init__(self, target_mask: ArrayLike):
+    def __init__(self, target_mask: ArrayLike, sparse_limit: int | None = None):
         target_mask = np.asarray(target_mask, dtype=bool)
         h, w = target_mask.shape
         self.shape = (h, w)
@@ -136,6 +143,16 @@ class Propagator:
         self._targets = np.flatnonzero(padded_targets)
         self._ready = False
         self._leaky = False  # a target is a barrier: mask the values every sweep
+        # Cells where the two value buffers may differ or whose inputs changed since the last sweep
+        # (None: not known, sweep the whole grid); a sweep recomputes only their 3 x 3 neighbourhood
+        # when it holds at most sparse_limit cells. Measured: a whole-grid sweep costs about 5 ns a
+        # cell, a sparse one about 70 us + 0.4 ns a cell of the grid + 65 ns a cell swept; the default
+        # keeps a margin (no sparse sweeps below about 160 x 160).
+        self._seed: NDArray | None = None
+        self._sparse_limit = max(0, n // 24 - 1000) if sparse_limit is None else int(sparse_limit)
+        self._backoff = 0  # whole-grid sweeps left before tracking changes again
+        self._mark = np.zeros(n, dtype=bool)
+        self._nbhd = np.array([dr * W + dc for dr in (-1, 0, 1) for dc in (-1, 0, 1)])
         self._views = [self._make_views(k) for k in (0, 1)]
 
     def _grid(self, a: NDArray) -> NDArray:
@@ -218,6 +235,10 @@ class Propagator:
         else:
             self._diag_cost = None
         self._leaky = not fp[self._targets].all()
+        if changed is None or self._seed is None or not fold or self._leaky:
+            self._seed = None
+        else:
+            self._seed = np.concatenate([self._seed, changed])
         self._ready = True
         v = self._vals[self._cur]
         np.add(v, self._hold, out=v)
@@ -229,36 +250,86 @@ class Propagator:
         v = self._vals[self._cur]
         self._grid(v)[...] = values
         np.add(v, self._hold, out=v)
+        self._seed = None
 
     def sweep(self, sweeps: int = 1) -> None:
         """Run ``sweeps`` whole-grid Jacobi sweeps."""
         if not self._ready:
             raise RuntimeError("call set_free before sweep")
-        diag_cost = self._diag_cost
         for _ in range(sweeps):
             k = self._cur
-            if self._leaky:
-                np.add(self._vals[k], self._hold, out=self._wv)
-            src = 1 if self._leaky else 0
-            for straight, diag, out, straight_cost, s, dd, t, (ca, cb) in self._views[k]:
-                a, b, c, d = straight[src]
-                np.minimum(a, b, out=s)
-                np.minimum(s, c, out=s)
-                np.minimum(s, d, out=s)
-                np.add(s, straight_cost, out=s)
-                (v0, m0), (v1, m1), (v2, m2), (v3, m3) = diag
-                np.add(v0, m0, out=dd)
-                np.add(v1, m1, out=t)
-                np.minimum(dd, t, out=dd)
-                np.add(v2, m2, out=t)
-                np.minimum(dd, t, out=dd)
-                np.add(v3, m3, out=t)
-                np.minimum(dd, t, out=dd)
-                if diag_cost is not None:
-                    np.add(dd, diag_cost[ca:cb], out=dd)
-                np.minimum(s, dd, out=out)
-            self._vals[1 - k][self._targets] = 0.0
+            v, out = self._vals[k], self._vals[1 - k]
+            cells = self._dirty_cells()
+            if cells is not None:
+                self._sweep_cells(v, out, cells)
+            else:
+                self._sweep_all(k)
+                out[self._targets] = 0.0
+                # Track the changes (for the next sweep to be sparse) only where it may pay.
+                tracked = (self._sparse_limit > 0 and not self._leaky and self._diag_cost is None
+                           and self._backoff == 0)
+                self._seed = np.flatnonzero(out != v) if tracked else None
+                if self._seed is not None and len(self._seed) > self._sparse_limit:
+                    self._seed, self._backoff = None, 8
+                elif not tracked:
+                    self._backoff = max(0, self._backoff - 1)
             self._cur = 1 - k
+
+    def _dirty_cells(self) -> NDArray | None:
+        """The sorted cells whose value the next sweep may change (3 x 3 around the seed), or ``None``
+        for a whole-grid sweep."""
+        seed = self._seed
+        if seed is None or len(seed) * 9 > 2 * self._sparse_limit:
+            return None
+        mark = self._mark
+        for o in self._nbhd:
+            mark[seed + o] = True
+        lo, hi = self._lo, self._hi
+        cells = np.flatnonzero(mark[lo:hi]) + lo
+        mark.fill(False)
+        return cells if len(cells) <= self._sparse_limit else None
+
+    def _sweep_cells(self, v: NDArray, out: NDArray, c: NDArray) -> None:
+        """The sweep at cells ``c`` only: elsewhere nothing it reads changed, so ``out`` (which already
+        equals ``v`` there: the buffers differ only at the seed) keeps its value. The same floating-point
+        operations per cell as :meth:`_sweep_all` (no penalty, no barrier target: those sweep it all)."""
+        W, dm = self._W, self._diag_mask
+        s = np.minimum(v[c - 1], v[c + 1])
+        np.minimum(s, v[c - W], out=s)
+        np.minimum(s, v[c + W], out=s)
+        s += self._straight[c]
+        d = v[c - W - 1] + dm[c - W - 1]
+        np.minimum(d, v[c - W + 1] + dm[c - W], out=d)
+        np.minimum(d, v[c + W - 1] + dm[c - 1], out=d)
+        np.minimum(d, v[c + W + 1] + dm[c], out=d)
+        np.minimum(s, d, out=s)
+        out[c] = s
+        out[self._targets] = 0.0
+        self._seed = c[out[c] != v[c]]
+
+    def _sweep_all(self, k: int) -> None:
+        """The whole-grid sweep from buffer ``k`` into the other, chunk by chunk."""
+        diag_cost = self._diag_cost
+        if self._leaky:
+            np.add(self._vals[k], self._hold, out=self._wv)
+        src = 1 if self._leaky else 0
+        for straight, diag, out, straight_cost, s, dd, t, (ca, cb) in self._views[k]:
+            a, b, c, d = straight[src]
+            np.minimum(a, b, out=s)
+            np.minimum(s, c, out=s)
+            np.minimum(s, d, out=s)
+            np.add(s, straight_cost, out=s)
+            (v0, m0), (v1, m1), (v2, m2), (v3, m3) = diag
+            np.add(v0, m0, out=dd)
+            np.add(v1, m1, out=t)
+            np.minimum(dd, t, out=dd)
+            np.add(v2, m2, out=t)
+            np.minimum(dd, t, out=dd)
+            np.add(v3, m3, out=t)
+            np.minimum(dd, t, out=dd)
+            if diag_cost is not None:
+                np.add(dd, diag_cost[ca:cb], out=dd)
+            np.minimum(s, dd, out=out)
 
     def settled(self) -> bool:
         """Whether the last :meth:`sweep` left the field as it was (a fixed point: so will every later one)."""
