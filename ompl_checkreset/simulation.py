@@ -218,8 +218,11 @@ class Simulation:
         a robot farther than ``robot_speed * dt``."""
         if self.world is None:
             raise RuntimeError("Simulation.step before reset")
-        if self.done:
-            return self._report()
+        if not self.done:
+            self._advance()
+        return self._report()
+
+    def _advance(self) -> None:
         sc = self.scenario
         dt = sc.dt
         t = self.steps * dt
@@ -253,8 +256,8 @@ class Simulation:
                 if math.dist(r.position, r.scenario.goal) <= r.scenario.goal_tolerance:
                     r.done = True
                     r.announced = hold(r.position, t + dt)
-            self._paths[a].append(r.position.copy())
-        return self._report()
+            if self.fleet:  # every robot at every instant, parked ones holding (a lone robot's log is that)
+                self._paths[a].append(r.position.copy())
 
     def run(self, seed: int | None = None) -> Simulation:
         """``reset`` then ``step`` until done; observers are told at the end, also when it raises."""
@@ -262,7 +265,7 @@ class Simulation:
         try:
             self.reset(seed)
             while not self.done:
-                self.step()
+                self._advance()
         except BaseException as e:
             error = e
             raise
@@ -295,7 +298,7 @@ class Simulation:
         """The fleet's metrics: every robot's, and the contacts between robots (continuous-time audit)."""
         from ompl_checkreset.audit import count_robot_contacts
 
-        paths = np.asarray(self._paths)
+        paths = np.asarray(self._paths) if self.fleet else np.asarray([self.robots[0].robots])
         events, per_robot = count_robot_contacts(paths, np.full(len(self.robots), self.scenario.robot_radius))
         return FleetResult(self.results(), events, tuple(int(x) for x in per_robot), self.share,
                            self.comm_range, self.steps, self.scenario.collision_penalty,
