@@ -43,7 +43,7 @@ def position_at(knots: NDArray, times: NDArray, t: float) -> NDArray[np.float64]
         return knots[0].copy()
     if t >= times[-1]:
         return knots[-1].copy()
-    i = int(np.searchsorted(times, t, side="right")) - 1
+    i = int(np.asarray(times).searchsorted(t, side="right")) - 1
     f = (t - times[i]) / (times[i + 1] - times[i])
     return knots[i] + f * (knots[i + 1] - knots[i])
 

@@ -248,11 +248,12 @@ class Simulation:
             r.wall_s += time.perf_counter() - w0
         self.world.step()
         self.steps += 1
+        obstacles = self.world.positions.copy()  # one copy shared by every robot's log (never written)
         for a, r in enumerate(self.robots):
             if not r.done:
                 r.position = nxt[a]
                 r.robots.append(r.position.copy())
-                r.obstacles.append(self.world.positions.copy())
+                r.obstacles.append(obstacles)
                 if math.dist(r.position, r.scenario.goal) <= r.scenario.goal_tolerance:
                     r.done = True
                     r.announced = hold(r.position, t + dt)

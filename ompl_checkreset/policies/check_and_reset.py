@@ -236,7 +236,7 @@ class CheckAndReset:
             self._conflict_time = -np.inf  # every step is a possible conflict
         # A check now tells something new unless one was just taken (or shared) at this instant.
         stale = self.check_every_step or self.belief.observed_at != t
-        if self._safe_for_step(t) and self._warning(t):
+        if self.warning is not None and self._safe_for_step(t) and self._warning(t):
             # Early warning: check now (an extra check, never one the footprint rule skipped) and replan.
             self._check(robot, sensor)
             self.stats.early_checks += 1
