@@ -62,7 +62,16 @@ __all__ = ["DETOUR_RATIO", "PLANNING_MODES", "CheckAndReset", "CheckResetConfig"
 
 @dataclass(frozen=True)
 class CheckResetConfig:
-    """Knobs of the check-and-reset loop.
+    """Knobs of the check-and-reset loop, flat (one per CLI flag and TOML key), each read by one part:
+
+    * the replanner (``replanning``): ``planning``, ``horizon``,
+      ``cells_per_unit``, ``space_time_horizon``, ``variable_speed`` (its timing);
+    * the loop's back-off: ``max_retry_steps``;
+    * the alternatives to a check (``alternatives``): ``variable_speed``, ``check_cost``;
+    * the Kalman warning (``triggers``): ``kalman``, ``warning_horizon``,
+      ``warning_distance``, ``min_check_interval``;
+    * the fallback step: ``fallback_directions``;
+    * the fleet's give-way: ``max_yield_wait``.
 
     Attributes:
         horizon: plans avoid footprints inflated to the earliest time the robot
