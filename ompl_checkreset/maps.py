@@ -13,7 +13,9 @@ from __future__ import annotations
 import dataclasses
 import functools
 import inspect
+import io
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,8 +28,18 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import depth_first_order
 
-from ompl_checkreset.errors import ConfigError, as_point
+from ompl_checkreset.errors import ConfigError, as_point, quote, shorten
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static, static_raster
+from ompl_checkreset.limits import (
+    MAX_IMAGE_BYTES,
+    MAX_MAP_BYTES,
+    MAX_SCEN_BYTES,
+    MAX_SIDE,
+    MAX_YAML_BYTES,
+    MAX_YAML_DEPTH,
+    QUOTE_PATH_CHARS,
+    read_bounded,
+)
 
 MOVINGAI_PASSABLE = ".GS"
 MOVINGAI_BLOCKED = "@OTW"
@@ -86,7 +98,8 @@ def load_map(path: str | Path) -> GridMap:
     if suffix in (".yaml", ".yml"):
         return read_ros_map(p)
     raise ConfigError(
-        "map", f"unknown map file type {suffix or '(no suffix)'!r} for {str(p)!r}; allowed: {', '.join(MAP_SUFFIXES)}"
+        "map", f"unknown map file type {quote(suffix or '(no suffix)')} for {_where(p)}; "
+        f"allowed: {', '.join(MAP_SUFFIXES)}"
     )
 
 
@@ -99,16 +112,18 @@ def _as_map(blocked: Any) -> NDArray[np.bool_]:
     return m
 
 
-def _read_lines(path: str | Path, field_name: str) -> list[str]:
+def _where(path: str | Path) -> str:
+    """A file's name for an error message (quoted, cut if long)."""
+    return quote(str(path), QUOTE_PATH_CHARS)
+
+
+def _read_lines(path: str | Path, field_name: str, limit: int, what: str) -> list[str]:
     p = Path(path)
-    try:
-        data = p.read_bytes()
-    except OSError as e:
-        raise ConfigError(field_name, f"cannot read {str(p)!r}: {e.strerror or e}") from None
+    data = read_bounded(p, field_name, limit, what)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise ConfigError(field_name, f"{str(p)!r} is not a text file (byte {e.start} is not UTF-8)") from None
+        raise ConfigError(field_name, f"{_where(p)} is not a text file (byte {e.start} is not UTF-8)") from None
     # Not str.splitlines: it would also split at form feeds and other odd characters.
     lines = [line.removesuffix("\r") for line in text.split("\n")]
     if lines[-1] == "":
@@ -126,29 +141,30 @@ def read_movingai_map(path: str | Path) -> NDArray[np.bool_]:
     exactly ``width`` characters (trailing whitespace ignored); lines after the
     ``height`` rows are ignored.
     """
-    lines = _read_lines(path, "map")
-    where = str(path)
+    lines = _read_lines(path, "map", MAX_MAP_BYTES, "map file")
+    where = _where(path)
 
     def fail(lineno: int | str, message: str) -> ConfigError:
-        return ConfigError("map", f"{where!r} line {lineno}: {message}")
+        return ConfigError("map", f"{where} line {lineno}: {message}")
 
     def line(i: int) -> str:
         return lines[i] if i < len(lines) else ""
 
     if line(0).split() != ["type", "octile"]:
-        raise fail(1, f"expected 'type octile' (Moving AI header), got {line(0)!r}")
+        raise fail(1, f"expected 'type octile' (Moving AI header), got {quote(line(0))}")
     size: dict[str, int] = {}
     for i in (1, 2):
         words = line(i).split()
         if len(words) != 2 or words[0] not in ("height", "width") or words[0] in size:
             missing = " or ".join(f"'{k} N'" for k in ("height", "width") if k not in size)
-            raise fail(i + 1, f"expected {missing}, got {line(i)!r}")
-        value = int(words[1]) if words[1].isascii() and words[1].isdigit() else 0
-        if value < 1:
-            raise fail(i + 1, f"{words[0]} must be a positive integer, got {words[1]!r}")
+            raise fail(i + 1, f"expected {missing}, got {quote(line(i))}")
+        digits = words[1].isascii() and words[1].isdigit()
+        value = int(words[1]) if digits and len(words[1]) <= 9 else 0 if not digits else MAX_SIDE + 1
+        if not 1 <= value <= MAX_SIDE:
+            raise fail(i + 1, f"{words[0]} must be a positive integer, at most {MAX_SIDE}, got {quote(words[1])}")
         size[words[0]] = value
     if line(3).strip() != "map":
-        raise fail(4, f"expected 'map', got {line(3)!r}")
+        raise fail(4, f"expected 'map', got {quote(line(3))}")
     h, w = size["height"], size["width"]
     rows = [r.rstrip() for r in lines[4 : 4 + h]]
     if len(rows) < h:
@@ -160,7 +176,7 @@ def read_movingai_map(path: str | Path) -> NDArray[np.bool_]:
             col = min(row.index(c) for c in bad)
             raise fail(
                 f"{5 + i}, column {col + 1}",
-                f"unknown character {row[col]!r}; allowed: "
+                f"unknown character {quote(row[col])}; allowed: "
                 f"{' '.join(MOVINGAI_PASSABLE)} (passable), {' '.join(MOVINGAI_BLOCKED)} (blocked)",
             )
         if len(row) != w:
@@ -188,16 +204,16 @@ class ScenEntry:
 
 def read_movingai_scen(path: str | Path) -> list[ScenEntry]:
     """A Moving AI ``.scen`` file (``version 1``): one :class:`ScenEntry` per non-blank line."""
-    lines = _read_lines(path, "scen")
-    where = str(path)
+    lines = _read_lines(path, "scen", MAX_SCEN_BYTES, "scenario file (.scen)")
+    where = _where(path)
 
     def fail(lineno: int, message: str) -> ConfigError:
-        return ConfigError("scen", f"{where!r} line {lineno}: {message}")
+        return ConfigError("scen", f"{where} line {lineno}: {message}")
 
     first = next((i for i, ln in enumerate(lines) if ln.strip()), None)
     if first is None or lines[first].split() not in (["version", "1"], ["version", "1.0"]):
         got = lines[first] if first is not None else "an empty file"
-        raise fail(1 if first is None else first + 1, f"expected 'version 1' (Moving AI scenario), got {got!r}")
+        raise fail(1 if first is None else first + 1, f"expected 'version 1' (Moving AI scenario), got {quote(got)}")
     out = []
     for i in range(first + 1, len(lines)):
         ln = lines[i]
@@ -213,13 +229,15 @@ def read_movingai_scen(path: str | Path) -> list[ScenEntry]:
             length = float(parts[8])
         except ValueError:
             raise fail(i + 1, f"fields 1, 3-8 must be integers and field 9 a number ({_SCEN_FIELDS})") from None
-        if width < 1 or height < 1:
-            raise fail(i + 1, f"map width and height must be positive, got {width} x {height}")
+        if not (1 <= width <= MAX_SIDE and 1 <= height <= MAX_SIDE):
+            raise fail(i + 1, f"map width and height must be in [1, {MAX_SIDE}], got {quote(width)} x {quote(height)}")
         for what, x, y in (("start", sx, sy), ("goal", gx, gy)):
             if not (0 <= x < width and 0 <= y < height):
-                raise fail(i + 1, f"{what} ({x}, {y}) must be a cell of the {width} x {height} map")
+                raise fail(i + 1, f"{what} ({quote(x, 12)}, {quote(y, 12)}) must be a cell of the {width} x {height} "
+                           "map")
         if not (math.isfinite(length) and length >= 0 and bucket >= 0):
-            raise fail(i + 1, f"bucket must be >= 0 and optimal length a finite number >= 0, got {bucket}, {length}")
+            raise fail(i + 1, f"bucket must be >= 0 and optimal length a finite number >= 0, got {quote(bucket, 12)}, "
+                       f"{length}")
         out.append(ScenEntry(bucket, parts[1].strip(), width, height, (sx, sy), (gx, gy), length))
     return out
 
@@ -229,13 +247,13 @@ def select_scen(entries: list[ScenEntry], index: int, blocked: NDArray[np.bool_]
     n = len(entries)
     if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < n:
         allowed = f"an integer in [0, {n - 1}]" if n else "nothing (the scenario file has no entries)"
-        raise ConfigError("scen_index", f"must be {allowed}, got {index!r}")
+        raise ConfigError("scen_index", f"must be {allowed}, got {quote(index)}")
     e = entries[int(index)]
     if blocked is not None:
         h, w = _as_map(blocked).shape
         if (e.width, e.height) != (w, h):
             raise ConfigError(
-                "scen", f"entry {index} is for a {e.width} x {e.height} map ({e.map}), the map is {w} x {h}"
+                "scen", f"entry {index} is for a {e.width} x {e.height} map ({quote(e.map)}), the map is {w} x {h}"
             )
     return e
 
@@ -245,7 +263,7 @@ def select_scen(entries: list[ScenEntry], index: int, blocked: NDArray[np.bool_]
 
 def _number(where: str, key: str, v: Any) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError("map", f"{where}: {key} must be a finite number, got {v!r}")
+        raise ConfigError("map", f"{where}: {key} must be a finite number, got {quote(v)}")
     return float(v)
 
 
@@ -258,6 +276,39 @@ def _check_thresholds(where: str, occupied: float, free: float) -> None:
         )
 
 
+class _MapYamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader without aliases (``*name``: a few hundred bytes of them expand to
+    gigabytes) and nested at most ``MAX_YAML_DEPTH`` deep (the composer recurses)."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):  # noqa: D102
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            raise yaml.composer.ComposerError(None, None, "aliases (*name) are not allowed in a map file", mark)
+        if self._depth >= MAX_YAML_DEPTH:
+            mark = self.peek_event().start_mark
+            raise yaml.composer.ComposerError(None, None, f"nested deeper than {MAX_YAML_DEPTH} levels", mark)
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def _load_yaml(text: str, where: str):
+    """The YAML document in ``text`` (:class:`_MapYamlLoader`); :class:`ConfigError` if malformed."""
+    try:
+        return yaml.load(text, Loader=_MapYamlLoader)  # noqa: S506 (a SafeLoader)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        at = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or e
+        raise ConfigError("map", f"malformed YAML in {where}{at}: {shorten(problem, QUOTE_PATH_CHARS)}") from None
+    except (ValueError, RecursionError) as e:  # an integer of 5000 digits
+        raise ConfigError("map", f"malformed YAML in {where}: {shorten(e, QUOTE_PATH_CHARS)}") from None
+
+
 def read_ros_map(path: str | Path) -> GridMap:
     """A ROS map_server map (YAML beside a PGM or PNG), flipped so that array row 0 is the image's bottom row.
 
@@ -265,14 +316,8 @@ def read_ros_map(path: str | Path) -> GridMap:
     (-1) and partial occupancies (1..99, ``scale`` mode) are blocked.
     """
     p = Path(path)
-    where = repr(str(p))
-    text = "\n".join(_read_lines(p, "map"))
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        at = f" line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError("map", f"malformed YAML in {where}{at}: {getattr(e, 'problem', None) or e}") from None
+    where = _where(p)
+    doc = _load_yaml("\n".join(_read_lines(p, "map", MAX_YAML_BYTES, "map file (.yaml)")), where)
     if not isinstance(doc, dict):
         raise ConfigError("map", f"{where} must be a YAML mapping with keys {', '.join(ROS_REQUIRED)} (mode optional)")
     missing = [k for k in ROS_REQUIRED if k not in doc]
@@ -282,23 +327,23 @@ def read_ros_map(path: str | Path) -> GridMap:
         )
     image = doc["image"]
     if not isinstance(image, str) or not image.strip():
-        raise ConfigError("map", f"{where}: image must be a file name, got {image!r}")
+        raise ConfigError("map", f"{where}: image must be a file name, got {quote(image)}")
     resolution = _number(where, "resolution", doc["resolution"])
     if resolution <= 0:
         raise ConfigError("map", f"{where}: resolution must be > 0, got {resolution:g}")
     origin = doc["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
-        raise ConfigError("map", f"{where}: origin must be [x, y, yaw], got {origin!r}")
+        raise ConfigError("map", f"{where}: origin must be [x, y, yaw], got {quote(origin)}")
     x0, y0, yaw = (_number(where, "origin", v) for v in origin)
     negate = doc["negate"]
     if negate not in (0, 1) or not isinstance(negate, (int, bool)):
-        raise ConfigError("map", f"{where}: negate must be 0 or 1, got {negate!r}")
+        raise ConfigError("map", f"{where}: negate must be 0 or 1, got {quote(negate)}")
     occupied = _number(where, "occupied_thresh", doc["occupied_thresh"])
     free = _number(where, "free_thresh", doc["free_thresh"])
     _check_thresholds(where, occupied, free)
     mode = doc.get("mode", "trinary")
     if mode not in ROS_MODES:
-        raise ConfigError("map", f"{where}: mode must be one of {', '.join(ROS_MODES)}, got {mode!r}")
+        raise ConfigError("map", f"{where}: mode must be one of {', '.join(ROS_MODES)}, got {quote(mode)}")
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = p.parent / image_path
@@ -308,8 +353,26 @@ def read_ros_map(path: str | Path) -> GridMap:
 
 
 def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
+    """The pixels of a map image, refused from its header when it is bigger than
+    ``MAX_SIDE`` x ``MAX_SIDE`` or of a mode map_server does not read (before decoding)."""
+    name = _where(path)
+    if not path.exists():
+        raise ConfigError("map", f"image file {name} of {where} does not exist")
+    data = read_bounded(path, "map", MAX_IMAGE_BYTES, "map image")
     try:
-        with Image.open(path) as im:
+        with warnings.catch_warnings():
+            # Pillow warns from 89 M pixels on (and refuses from twice that): ours is the lower limit.
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            im = Image.open(io.BytesIO(data))
+        with im:
+            w, h = im.size
+            if not (1 <= w <= MAX_SIDE and 1 <= h <= MAX_SIDE):
+                raise ConfigError("map", f"image {name} of {where} is {w} x {h} pixels; a map may have at most "
+                                  f"{MAX_SIDE} x {MAX_SIDE}")
+            if im.mode not in ("1", "L", "LA", "P", "PA", "RGB", "RGBA"):
+                raise ConfigError(
+                    "map", f"{name} (image of {where}): 8-bit L, LA, P, RGB or RGBA images only, got mode {im.mode}"
+                )
             im.load()
             mode = im.mode
             if mode == "1":
@@ -321,15 +384,13 @@ def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
                 im = im.convert("RGB")
             elif mode not in ("L", "RGB", "RGBA"):
                 raise ConfigError(
-                    "map", f"{str(path)!r} (image of {where}): 8-bit L, LA, P, RGB or RGBA images only, got mode {mode}"
+                    "map", f"{name} (image of {where}): 8-bit L, LA, P, RGB or RGBA images only, got mode {mode}"
                 )
             return np.asarray(im, dtype=np.uint8)
     except ConfigError:
         raise
-    except FileNotFoundError:
-        raise ConfigError("map", f"image file {str(path)!r} of {where} does not exist") from None
     except (OSError, ValueError, Image.DecompressionBombError) as e:
-        raise ConfigError("map", f"cannot read image {str(path)!r} of {where}: {e}") from None
+        raise ConfigError("map", f"cannot read image {name} of {where}: {shorten(e, QUOTE_PATH_CHARS)}") from None
 
 
 def ros_occupancy(
@@ -347,7 +408,7 @@ def ros_occupancy(
     if px.ndim != 3 or px.shape[2] not in (1, 3, 4) or px.dtype != np.uint8 or px.size == 0:
         raise ConfigError("map", f"pixels must be uint8 [h, w] or [h, w, 1|3|4], got {px.dtype} {px.shape}")
     if mode not in ROS_MODES:
-        raise ConfigError("map", f"mode must be one of {', '.join(ROS_MODES)}, got {mode!r}")
+        raise ConfigError("map", f"mode must be one of {', '.join(ROS_MODES)}, got {quote(mode)}")
     _check_thresholds("ros_occupancy", occupied_thresh, free_thresh)
     n = px.shape[2]
     # map_server (image_loader.cpp): a plain mean of the channels (not luma); the
@@ -375,7 +436,7 @@ def ros_occupancy(
 
 def _int_arg(name: str, value: Any, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ConfigError(name, f"must be an integer >= {low}, got {value!r}")
+        raise ConfigError(name, f"must be an integer >= {low}, got {quote(value)}")
     return int(value)
 
 
@@ -466,7 +527,7 @@ def rooms(
     if door > room:
         raise ConfigError("door", f"must be at most room = {room}, got {door}")
     if isinstance(extra_doors, bool) or not isinstance(extra_doors, (int, float)) or not 0 <= extra_doors <= 1:
-        raise ConfigError("extra_doors", f"must be a probability in [0, 1], got {extra_doors!r}")
+        raise ConfigError("extra_doors", f"must be a probability in [0, 1], got {quote(extra_doors)}")
     rng = np.random.default_rng(seed)
     nx, cols = _spans(width, room, 1)
     ny, rows = _spans(height, room, 1)
@@ -550,7 +611,7 @@ def min_passage_width(
 def _check_robot(robot_radius: float, margin: float, cells_per_unit: int) -> tuple[float, float, int]:
     for name, v in (("robot_radius", robot_radius), ("margin", margin)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
-            raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
+            raise ConfigError(name, f"must be a finite number >= 0, got {quote(v)}")
     return float(robot_radius), float(margin), _int_arg("cells_per_unit", cells_per_unit, 1)
 
 
