@@ -54,7 +54,7 @@ def as_point(field: str, value: Any) -> tuple[float, float]:
     """``value`` as a finite ``(x, y)``; :class:`ConfigError` naming ``field`` otherwise."""
     try:
         x, y = (float(v) for v in value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ConfigError(field, f"must be two numbers (x, y) in cells, got {quote(value)}") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigError(field, f"must be finite, got {quote(value)}")

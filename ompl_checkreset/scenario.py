@@ -22,12 +22,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.errors import ConfigError, as_point
+from ompl_checkreset.errors import ConfigError, as_point, quote, shorten
 from ompl_checkreset.geometry import discs_hit_static
+from ompl_checkreset.limits import (
+    MAX_OBSTACLE_STEPS,
+    MAX_OBSTACLES,
+    MAX_ROBOTS,
+    MAX_SCENARIO_BYTES,
+    MAX_SIDE,
+    MAX_SIM_TIME,
+    MAX_STEPS,
+    QUOTE_PATH_CHARS,
+    read_bounded,
+)
 from validity.footprints import SHAPES
 
 MOTIONS = ("random-walk", "bounce")
-MAX_SIDE = 4096
 # "risk": discs holding the obstacle with probability >= 1 - risk_eps under the
 # random-walk model (validity/risk.py), instead of surely.
 FOOTPRINTS = (*SHAPES, "risk")
@@ -121,20 +131,25 @@ class Scenario:
                 if isinstance(v, float) and v.is_integer():
                     v = int(v)
                 else:
-                    raise ConfigError(name, f"must be an integer, got {v!r}")
+                    raise ConfigError(name, f"must be an integer, got {quote(v)}")
             fix(name, int(v))
         for name in ("width", "height", "max_steps"):
             if getattr(self, name) < 1:
-                raise ConfigError(name, f"must be a positive integer, got {getattr(self, name)}")
-        # Planning rasters hold 4 sub-cells per cell: 4096 x 4096 is ~70 MB each.
-        for name in ("width", "height"):
-            if getattr(self, name) > MAX_SIDE:
-                raise ConfigError(name, f"must be at most {MAX_SIDE} cells, got {getattr(self, name)}")
+                raise ConfigError(name, f"must be a positive integer, got {quote(getattr(self, name))}")
+        # The limits (ompl_checkreset.limits: why each).
+        for name, most, unit in (("width", MAX_SIDE, " cells"), ("height", MAX_SIDE, " cells"),
+                                 ("max_steps", MAX_STEPS, ""), ("obstacle_count", MAX_OBSTACLES, "")):
+            if getattr(self, name) > most:
+                raise ConfigError(name, f"must be at most {most}{unit}, got {quote(getattr(self, name))}")
         for name in ("obstacle_count", "seed"):
             if getattr(self, name) < 0:
-                raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+                raise ConfigError(name, f"must be >= 0, got {quote(getattr(self, name))}")
         if self.seed >= 2**63:
-            raise ConfigError("seed", f"must be below 2**63, got {self.seed}")
+            raise ConfigError("seed", f"must be below 2**63, got {quote(self.seed)}")
+        if self.obstacle_count * self.max_steps > MAX_OBSTACLE_STEPS:
+            raise ConfigError(
+                "obstacle_count", f"times max_steps must be at most {MAX_OBSTACLE_STEPS:.0e} (a trace keeps every "
+                f"obstacle at every step), got {self.obstacle_count} x {self.max_steps}; lower either")
         floats = ("goal_tolerance", "robot_speed", "robot_radius", "obstacle_radius",
                   "obstacle_speed", "sensor_range", "dt", "spawn_clearance", "risk_eps",
                   "cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty")
@@ -142,30 +157,34 @@ class Scenario:
             v = getattr(self, name)
             try:
                 v = float(v)
-            except (TypeError, ValueError):
-                raise ConfigError(name, f"must be a number, got {v!r}") from None
+            except (TypeError, ValueError, OverflowError):
+                raise ConfigError(name, f"must be a number, got {quote(v)}") from None
             if math.isnan(v) or (math.isinf(v) and name != "sensor_range"):
-                raise ConfigError(name, f"must be a finite number, got {v!r}")
+                raise ConfigError(name, f"must be a finite number, got {quote(v)}")
             fix(name, v)
         for name in ("robot_speed", "dt", "sensor_range"):
             if getattr(self, name) <= 0:
                 raise ConfigError(name, f"must be > 0, got {getattr(self, name)}")
+        if self.dt * self.max_steps > MAX_SIM_TIME:
+            raise ConfigError("dt", f"times max_steps must be at most {MAX_SIM_TIME:g} time units (a recording's "
+                              f"time line), got {self.dt:g} x {self.max_steps}")
         for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "obstacle_speed", "spawn_clearance",
                      "cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty"):
             if getattr(self, name) < 0:
                 raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
         if not isinstance(self.line_of_sight, (bool, np.bool_)):
-            raise ConfigError("line_of_sight", f"must be true or false, got {self.line_of_sight!r}")
+            raise ConfigError("line_of_sight", f"must be true or false, got {quote(self.line_of_sight)}")
         fix("line_of_sight", bool(self.line_of_sight))
         if self.obstacle_motion not in MOTIONS:
-            raise ConfigError("obstacle_motion", f"must be one of {', '.join(MOTIONS)}, got {self.obstacle_motion!r}")
+            raise ConfigError("obstacle_motion",
+                              f"must be one of {', '.join(MOTIONS)}, got {quote(self.obstacle_motion)}")
         if self.footprint not in FOOTPRINTS:
-            raise ConfigError("footprint", f"must be one of {', '.join(FOOTPRINTS)}, got {self.footprint!r}")
+            raise ConfigError("footprint", f"must be one of {', '.join(FOOTPRINTS)}, got {quote(self.footprint)}")
         if not (0 < self.risk_eps < 1):
-            raise ConfigError("risk_eps", f"must be in (0, 1), got {self.risk_eps!r}")
+            raise ConfigError("risk_eps", f"must be in (0, 1), got {quote(self.risk_eps)}")
         if self.footprint == "risk" and self.obstacle_motion != "random-walk":
             raise ConfigError("footprint", "risk footprints are derived for obstacle_motion random-walk; "
-                              f"use disc or square with {self.obstacle_motion!r}")
+                              f"use disc or square with {quote(self.obstacle_motion)}")
         if self.static_map is not None:
             m = np.asarray(self.static_map)
             if m.shape != (self.height, self.width):
@@ -184,21 +203,22 @@ class Scenario:
             if v is not None:
                 lo, hi = as_point(name, v)
                 if not 0 <= lo <= hi:
-                    raise ConfigError(name, f"must be (low, high) with 0 <= low <= high, got {v!r}")
+                    raise ConfigError(name, f"must be (low, high) with 0 <= low <= high, got {quote(v)}")
                 fix(name, (lo, hi))
         for name in ("obstacle_radii", "obstacle_speeds"):
             v = getattr(self, name)
             if v is not None:
                 try:
                     vals = tuple(float(x) for x in v)
-                except (TypeError, ValueError):
-                    raise ConfigError(name, f"must be a list of numbers, one per obstacle, got {v!r}") from None
+                except (TypeError, ValueError, OverflowError):
+                    raise ConfigError(name, f"must be a list of numbers, one per obstacle, got {quote(v)}") from None
                 if len(vals) != self.obstacle_count:
                     raise ConfigError(name, f"must have obstacle_count = {self.obstacle_count} values, "
                                       f"got {len(vals)}")
                 if not all(math.isfinite(x) and x >= 0 for x in vals):
-                    raise ConfigError(name, f"values must be finite and >= 0, got {v!r}")
+                    raise ConfigError(name, f"values must be finite and >= 0, got {quote(v)}")
                 fix(name, vals)
+        self._check_obstacles_fit()
         if self.robots is not None:
             fix("robots", self._check_robots(self.robots))
         if self.obstacle_count > self.width * self.height:
@@ -206,6 +226,18 @@ class Scenario:
                 "obstacle_count",
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
+
+    def _check_obstacles_fit(self) -> None:
+        """An obstacle must fit in the world with room to move: twice its radius below the shorter side."""
+        if not self.obstacle_count:
+            return
+        which = ("obstacle_radii" if self.obstacle_radii is not None else
+                 "obstacle_radius_range" if self.obstacle_radius_range is not None else "obstacle_radius")
+        r = self.max_obstacle_radius
+        side = min(self.width, self.height)
+        if not 2 * r < side:
+            raise ConfigError(which, f"an obstacle of radius {r:g} does not fit in the {self.width} x {self.height} "
+                              f"world: twice the radius must be below {side}")
 
     def _robot_position(self, name: str, value: Any) -> tuple[float, float]:
         """``value`` as a robot centre that keeps the robot inside the map and off static cells."""
@@ -226,16 +258,19 @@ class Scenario:
         try:
             items = list(robots)
         except TypeError:
-            raise ConfigError("robots", f"must be a list of {{start, goal}} pairs, got {robots!r}") from None
+            raise ConfigError("robots", f"must be a list of {{start, goal}} pairs, got {quote(robots)}") from None
         if not items:
             raise ConfigError("robots", "must list at least one robot (or be left out)")
+        if len(items) > MAX_ROBOTS:
+            raise ConfigError("robots", f"must list at most {MAX_ROBOTS} robots, got {len(items)}")
         out = []
         r = self.robot_radius
         for i, item in enumerate(items):
             if isinstance(item, dict):
                 extra = set(item) - {"start", "goal"}
                 if extra or "start" not in item or "goal" not in item:
-                    raise ConfigError("robots", f"robot {i} must have exactly the keys start and goal, got {item!r}")
+                    raise ConfigError("robots",
+                                      f"robot {i} must have exactly the keys start and goal, got {quote(item)}")
                 pair = (item["start"], item["goal"])
             else:
                 try:
@@ -243,7 +278,7 @@ class Scenario:
                 except TypeError:
                     pair = ()
                 if len(pair) != 2:
-                    raise ConfigError("robots", f"robot {i} must be a (start, goal) pair, got {item!r}")
+                    raise ConfigError("robots", f"robot {i} must be a (start, goal) pair, got {quote(item)}")
             out.append(tuple(self._robot_position(f"robots[{i}].{w}", p)
                              for w, p in zip(("start", "goal"), pair, strict=True)))
         # Robots must not start in contact, and a robot parked at its goal must leave
@@ -317,7 +352,7 @@ class Scenario:
         """A copy with ``changes`` applied (validated again)."""
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
-            raise ConfigError(sorted(unknown)[0], f"unknown field; allowed: {', '.join(field_names())}")
+            raise _unknown_field(sorted(unknown)[0], field_names())
         return dataclasses.replace(self, **changes)
 
     def episode_cost(self, checks: int, time: float, path_length: float, collisions: int) -> float:
@@ -361,6 +396,18 @@ def field_names() -> list[str]:
     return [f.name for f in dataclasses.fields(Scenario)]
 
 
+def _unknown_field(key: Any, allowed: list[str]) -> ConfigError:
+    """The error for a field that is not one: named by the key (quoted if it is not a short name),
+    with the allowed names closest to it (the whole list would not fit on a line)."""
+    import difflib
+
+    text = str(key)
+    name = text if text.isidentifier() and len(text) <= 40 else quote(key)
+    close = difflib.get_close_matches(text[:100], allowed, n=3, cutoff=0.6)
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    return ConfigError(name, f"unknown field{hint} (the fields: {', '.join(allowed[:4])}, ...; docs/scenarios.md)")
+
+
 def _paper(**kw: Any) -> Scenario:
     base = dict(
         name="paper", width=500, height=500, start=(0.5, 0.5), goal=(499.5, 499.5),
@@ -382,15 +429,15 @@ def generated(kind: str, /, width: int | None = None, height: int | None = None,
     from ompl_checkreset import maps
 
     if kind not in GENERATORS:
-        raise ConfigError("preset", f"generated worlds are {', '.join(GENERATORS)}, got {kind!r}")
+        raise ConfigError("preset", f"generated worlds are {', '.join(GENERATORS)}, got {quote(kind)}")
     make, defaults = GENERATORS[kind]
     w = defaults["width"] if width is None else width
     h = defaults["height"] if height is None else height
     for name, v in (("width", w), ("height", h)):
         if isinstance(v, bool) or not isinstance(v, int) or not 8 <= v <= MAX_SIDE:
-            raise ConfigError(name, f"must be an integer in [8, {MAX_SIDE}] for a generated world, got {v!r}")
+            raise ConfigError(name, f"must be an integer in [8, {MAX_SIDE}] for a generated world, got {quote(v)}")
     if isinstance(map_seed, bool) or not isinstance(map_seed, int) or not 0 <= map_seed < 2**63:
-        raise ConfigError("map_seed", f"must be an integer in [0, 2**63), got {map_seed!r}")
+        raise ConfigError("map_seed", f"must be an integer in [0, 2**63), got {quote(map_seed)}")
     grid = make(w, h, map_seed)
     grid.setflags(write=False)
     base = dict(name=kind, width=w, height=h, static_map=grid, obstacle_count=defaults["obstacle_count"],
@@ -448,7 +495,7 @@ PRESETS: dict[str, tuple[Any, str]] = {
 def preset(name: str, /, **overrides: Any) -> Scenario:
     """The named preset scenario, with ``overrides`` applied (``name=`` renames it)."""
     if name not in PRESETS:
-        raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}, got {name!r}")
+        raise ConfigError("preset", f"must be one of {', '.join(PRESETS)}, got {quote(name)}")
     if name in GENERATORS and ({"width", "height", "map_seed"} & set(overrides)) and "static_map" not in overrides:
         # A generated world is regenerated at the size asked for.
         return generated(name, **overrides)
@@ -464,7 +511,7 @@ def parse_static_map(rows: Any) -> NDArray[np.bool_]:
         raise ConfigError("static_map", "rows must all have the same length")
     bad = set("".join(rows)) - set(".#@")
     if bad:
-        raise ConfigError("static_map", f"allowed characters are '.', '#', '@', got {''.join(sorted(bad))!r}")
+        raise ConfigError("static_map", f"allowed characters are '.', '#', '@', got {quote(''.join(sorted(bad)))}")
     return np.array([[c != "." for c in r] for r in rows], dtype=bool)
 
 
@@ -492,17 +539,17 @@ def scenario_from_dict(data: dict[str, Any], base_dir: str | Path | None = None)
     data = dict(data)
     base = data.pop("preset", "default")
     if not isinstance(base, str):
-        raise ConfigError("preset", f"must be a string, got {base!r}")
+        raise ConfigError("preset", f"must be a string, got {quote(base)}")
     allowed = set(field_names())
     map_file = data.pop("map", None)
     for key in data:
         if key not in allowed:
-            raise ConfigError(key, f"unknown field; allowed: preset, map, {', '.join(field_names())}")
+            raise _unknown_field(key, ["preset", "map", *field_names()])
     if map_file is not None:
         if "static_map" in data:
             raise ConfigError("map", "give either map (a file) or static_map (rows), not both")
         if not isinstance(map_file, str):
-            raise ConfigError("map", f"must be a file name (.map, .yaml), got {map_file!r}")
+            raise ConfigError("map", f"must be a file name (.map, .yaml), got {quote(map_file)}")
         path = Path(map_file)
         if not path.is_absolute() and base_dir is not None:
             path = Path(base_dir) / path
@@ -520,15 +567,15 @@ def scenario_from_dict(data: dict[str, Any], base_dir: str | Path | None = None)
 def load_scenario(path: str | Path) -> Scenario:
     """Read a TOML scenario file (same field names as :class:`Scenario`, optional ``preset``)."""
     p = Path(path)
+    where = quote(str(p), QUOTE_PATH_CHARS)
+    raw = read_bounded(p, "scenario", MAX_SCENARIO_BYTES, "scenario file")
     try:
-        with p.open("rb") as f:
-            data = tomllib.load(f)
-    except OSError as e:
-        raise ConfigError("scenario", f"cannot read {str(p)!r}: {e.strerror or e}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError("scenario", f"malformed TOML in {str(p)!r}: {e}") from None
+        data = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
-        raise ConfigError("scenario", f"{str(p)!r} is not UTF-8 text (TOML files must be)") from None
+        raise ConfigError("scenario", f"{where} is not UTF-8 text (TOML files must be)") from None
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as e:  # ValueError: an int of 5000 digits
+        what = "nested too deeply" if isinstance(e, RecursionError) else shorten(e, QUOTE_PATH_CHARS)
+        raise ConfigError("scenario", f"malformed TOML in {where}: {what}") from None
     if "scenario" in data and isinstance(data["scenario"], dict) and len(data) == 1:
         data = data["scenario"]
     return scenario_from_dict(data, base_dir=p.parent)
