@@ -8,8 +8,9 @@ beside the episode itself.
 
 Entity layout under ``prefix`` (empty for a single episode):
 ``world/map`` (static), ``world/obstacles``, ``world/footprints``,
-``world/robot``, ``world/travelled``, ``world/checks``, ``plan/current``,
-``events/checks``, ``metrics/*``. A fleet (:func:`record_fleet`) has the
+``world/robot``, ``world/goal``, ``world/travelled``, ``world/checks``,
+``world/plan``, ``events/checks``, ``metrics/*``: everything drawn in the
+world view under its origin ``world``. A fleet (:func:`record_fleet`) has the
 world once and each robot under ``world/robots/<i>/``, ``events/robot<i>/``
 and ``metrics/robot<i>/``. Timelines: ``step`` (sequence) and
 ``sim_time`` (duration, seconds = simulation time units).
@@ -24,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from numpy.typing import ArrayLike
 
 from ompl_checkreset.trace import Trace
 from validity.footprints import Footprints, segment_hit_times
@@ -74,7 +76,7 @@ def episode_blueprint(prefixes: Sequence[str] = ("",), robots: int = 0) -> rrb.B
         rrb.Horizontal(
             rrb.Grid(*worlds) if len(worlds) > 1 else worlds[0],
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/", contents=[f"{u}/metrics/**" for u in under], name="metrics"),
+                _metrics_views(prefixes, under, robots),
                 rrb.TextLogView(origin="/", contents=[f"{u}/events/**" for u in under], name="events"),
                 row_shares=[2, 1],
             ),
@@ -82,6 +84,26 @@ def episode_blueprint(prefixes: Sequence[str] = ("",), robots: int = 0) -> rrb.B
         ),
         collapse_panels=True,
     )
+
+
+def _metrics_views(prefixes: Sequence[str], under: Sequence[str], robots: int) -> rrb.View | rrb.Container:
+    """One plot of a lone robot's metrics; for a ``compare`` or a fleet, one plot per metric with one line
+    per planner or robot in its colour, and a single legend (the same in every plot) on the first."""
+    if len(prefixes) == 1 and not robots:
+        return rrb.TimeSeriesView(origin="/", contents=[f"{under[0]}/metrics/**"], name="metrics",
+                                  plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop))
+    if robots:  # the fleet's series carry their name and colour (record_fleet)
+        lines = [(f"/metrics/robot{i}", None) for i in range(robots)]
+    else:  # compare: one colour per planner, its name in the legend
+        lines = [(f"{u}/metrics", rr.SeriesLines(colors=[FLEET_COLORS[j % len(FLEET_COLORS)]], names=[p]))
+                 for j, (u, p) in enumerate(zip(under, prefixes, strict=True))]
+    views = []
+    for m, (key, title, _) in enumerate(_METRICS):
+        paths = [f"{base}/{key}" for base, _ in lines]
+        overrides = {path: style for path, (_, style) in zip(paths, lines, strict=True) if style is not None}
+        views.append(rrb.TimeSeriesView(origin="/", contents=paths, name=title, overrides=overrides or None,
+                                        plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop, visible=m == 0)))
+    return rrb.Grid(*views, grid_columns=2)
 
 
 def _footprints_at(trace: Trace, k: int) -> Footprints:
@@ -119,8 +141,36 @@ def record_trace(
     _record_robot(trace, rec, _Layout.single(root), _ROBOT_COLOR, label, planning_times_s, planning_steps)
 
 
+# The colours docs/recordings.md lists: robot blue, goal green, plan purple, footprints orange, true
+# obstacles black, check markers red.
 _ROBOT_COLOR = (30, 90, 220)
+_GOAL_COLOR = (40, 170, 60)
+_PLAN_COLOR = (120, 40, 200)
 _FOOTPRINT_COLOR = (220, 120, 30, 255)
+_OBSTACLE_COLOR = (20, 20, 20)
+_CHECK_COLOR = (220, 30, 30)
+# Metric entity -> legend name and colour of a lone robot's series (those of a fleet or a compare are
+# coloured by robot or planner).
+_METRICS = (("checks", "checks", _CHECK_COLOR), ("clearance", "clearance (cells)", (40, 150, 170)),
+            ("footprints_on_plan", "footprints on plan", _FOOTPRINT_COLOR[:3]),
+            ("planning_time_ms", "planning time (ms)", _PLAN_COLOR))
+# Minimum sizes on screen, UI points: a 500 x 500 world fills some 650 points of the world view at 1280 x 800,
+# so a robot of radius 1 cell would be a speck of one point at true size.
+_VIEW_POINTS = 650.0
+_MIN_PT = {"robot": 6.0, "goal": 6.0, "obstacle": 3.0, "check": 3.5, "plan": 1.5, "travelled": 1.2}
+# Drawing order in the world view (higher on top) of what is logged once or per event; per step, Rerun's
+# defaults already put points (robot, obstacles) over lines (travelled) over footprints.
+_DRAW_ORDER = {"plan": 25.0, "checks": 35.0, "goal": 38.0}
+
+
+def _legible(radius: ArrayLike, trace: Trace, kind: str) -> np.ndarray:
+    """Radii at true size (cells) where that is at least ``_MIN_PT[kind]`` UI points on a world view of the
+    whole map at 1280 x 800, else that minimum in UI points (Rerun reads a negative radius as UI points)."""
+    r = np.asarray(radius, dtype=np.float32)
+    points_per_cell = _VIEW_POINTS / max(trace.static_map.shape)
+    return np.where(r * points_per_cell >= _MIN_PT[kind], r, np.float32(rr.Radius.ui_points(_MIN_PT[kind])))
+
+
 # One colour per robot of a fleet (robot 0 keeps the single robot's blue), cycled beyond 8.
 FLEET_COLORS = ((30, 90, 220), (200, 40, 40), (40, 160, 60), (150, 60, 200), (230, 150, 20), (20, 170, 180),
                 (200, 60, 150), (110, 110, 110))
@@ -141,7 +191,7 @@ class _Layout:
     @staticmethod
     def single(root: str) -> _Layout:
         return _Layout(f"{root}world/robot", f"{root}world/goal", f"{root}world/travelled", f"{root}world/checks",
-                       f"{root}plan/current", f"{root}events/checks", f"{root}metrics")
+                       f"{root}world/plan", f"{root}events/checks", f"{root}metrics")
 
     @staticmethod
     def fleet(i: int) -> _Layout:
@@ -167,7 +217,8 @@ def _record_world(trace: Trace, rec: rr.RecordingStream, root: str) -> None:
             indexes=[times, sim],
             columns=rr.Points2D.columns(
                 positions=trace.obstacles.reshape(-1, 2),
-                radii=np.tile(np.maximum(trace.obstacle_radius, 0.5), trace.steps + 1),
+                radii=np.tile(_legible(trace.obstacle_radius, trace, "obstacle"), trace.steps + 1),
+                colors=np.tile([_OBSTACLE_COLOR], (n * (trace.steps + 1), 1)),
             ).partition([n] * (trace.steps + 1)),
         )
 
@@ -207,21 +258,23 @@ def _record_robot(
     label: str,
     planning_times_s: Sequence[float] | None,
     planning_steps: Sequence[int] | None,
-    goal_color: tuple[int, int, int] = (40, 170, 60),
-    plan_color: tuple[int, int, int] = (120, 40, 200),
+    goal_color: tuple[int, int, int] = _GOAL_COLOR,
+    plan_color: tuple[int, int, int] = _PLAN_COLOR,
+    series: str | None = None,
 ) -> None:
-    """One robot: its goal, positions, travelled segments, plans, checks and metrics."""
+    """One robot: its goal, positions, travelled segments, plans, checks and metrics (``series``: the
+    legend name of its metrics, drawn in ``color``; ``None``: each metric its own name and colour)."""
     times, sim, seq = _columns(trace)
     steps = trace.steps
     n = trace.obstacles.shape[1]
-    rec.log(at.goal, rr.Points2D([trace.goal], radii=[max(trace.goal_tolerance, 1.0)], colors=[goal_color],
-                                 labels=["goal"]), static=True)
+    rec.log(at.goal, rr.Points2D([trace.goal], radii=_legible([trace.goal_tolerance], trace, "goal"),
+                                 colors=[goal_color], labels=["goal"], draw_order=_DRAW_ORDER["goal"]), static=True)
     rec.send_columns(
         at.robot,
         indexes=[times, sim],
         columns=rr.Points2D.columns(
             positions=trace.robot,
-            radii=np.full(steps + 1, max(trace.robot_radius, 1.0)),
+            radii=np.repeat(_legible([trace.robot_radius], trace, "robot"), steps + 1),
             colors=np.tile([color], (steps + 1, 1)),
         ),
     )
@@ -231,8 +284,9 @@ def _record_robot(
         rec.send_columns(
             at.travelled,
             indexes=[rr.TimeColumn("step", sequence=seq[1:]), rr.TimeColumn("sim_time", duration=trace.time[1:])],
-            columns=rr.LineStrips2D.columns(strips=segs.reshape(steps, 2, 2),
-                                            colors=np.tile([color], (steps, 1))).partition([1] * steps),
+            columns=rr.LineStrips2D.columns(strips=segs.reshape(steps, 2, 2), colors=np.tile([color], (steps, 1)),
+                                            radii=np.full(steps, rr.Radius.ui_points(_MIN_PT["travelled"]),
+                                                          dtype=np.float32)).partition([1] * steps),
         )
 
     # Plans: one log call per adopted plan (a few dozen at most).
@@ -240,20 +294,26 @@ def _record_robot(
         pts, _ = trace.plan(i)
         rec.set_time("step", sequence=int(k))
         rec.set_time("sim_time", duration=float(k * trace.dt))
-        rec.log(at.plan, rr.LineStrips2D([pts], colors=[plan_color]))
+        rec.log(at.plan, rr.LineStrips2D([pts], colors=[plan_color], radii=[rr.Radius.ui_points(_MIN_PT["plan"])],
+                                         draw_order=_DRAW_ORDER["plan"]))
 
     # Checks: a marker where the robot stood and an event line.
     for j, k in enumerate(trace.checks):
         k = int(k)
         rec.set_time("step", sequence=k)
         rec.set_time("sim_time", duration=float(k * trace.dt))
-        rec.log(at.checks, rr.Points2D([trace.robot[k]], radii=[2.0], colors=[(220, 30, 30)]))
+        rec.log(at.checks, rr.Points2D([trace.robot[k]], radii=_legible([2.0], trace, "check"), colors=[_CHECK_COLOR],
+                                       draw_order=_DRAW_ORDER["checks"]))
+        # A check is routine (INFO); WARN is for what went wrong.
         rec.log(
             at.events,
-            rr.TextLog(f"{label + ': ' if label else ''}check {j + 1} at step {k}", level=rr.TextLogLevel.WARN),
+            rr.TextLog(f"{label + ': ' if label else ''}check {j + 1} at step {k}", level=rr.TextLogLevel.INFO),
         )
 
-    # Metrics.
+    # Metrics, each series named and coloured once (static).
+    for key, name, default_color in _METRICS:
+        rec.log(f"{at.metrics}/{key}", rr.SeriesLines(colors=[default_color if series is None else color],
+                                                      names=[name if series is None else series]), static=True)
     if n:
         d = np.hypot(*(trace.robot[:, None, :] - trace.obstacles).transpose(2, 0, 1))
         clearance = np.min(d - trace.obstacle_radius - trace.robot_radius, axis=1)
@@ -302,7 +362,7 @@ def record_fleet(result, rec: rr.RecordingStream, *, planning: Sequence[tuple[Se
             _record_footprints(longest, rec, f"world/robots/{i}/footprints", padded(tr), color + (110,))
         times, steps = planning[i] if planning is not None else (None, None)
         _record_robot(tr, rec, _Layout.fleet(i), color, f"robot {i}", times, steps, goal_color=color,
-                      plan_color=color)
+                      plan_color=color, series=f"robot {i}")
 
 
 def _footprints_touching_plan(trace: Trace) -> np.ndarray:

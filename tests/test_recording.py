@@ -49,7 +49,7 @@ def test_recording_matches_the_trace(recorded):
     assert r[("/world/travelled", False)] == tr.steps
     assert r[("/events/checks", False)] == len(tr.checks) == result.checks > 0
     assert r[("/world/checks", False)] == len(tr.checks)
-    assert r[("/plan/current", False)] == len(tr.plan_steps)
+    assert r[("/world/plan", False)] == len(tr.plan_steps)
     assert r[("/metrics/planning_time_ms", False)] == len(result.planning_times_s)
     # The map is static, logged once, and never on a timeline.
     assert r[("/world/map", True)] == 1
@@ -134,7 +134,7 @@ def test_compare_puts_each_planner_under_its_own_root(tmp_path):
     # Same scenario and seed: the same obstacle motion for both, step for step.
     obstacles = {}
     for c in RrdReader(str(out)).stream():
-        if c.entity_path.endswith("/world/obstacles"):
+        if c.entity_path.endswith("/world/obstacles") and not c.is_static:  # (static: the draw order)
             batch = c.to_record_batch()
             obstacles.setdefault(c.entity_path, []).append(batch)
     assert set(obstacles) == {"/RRTConnect/world/obstacles", "/RRT/world/obstacles"}
@@ -162,3 +162,105 @@ def test_write_rrd_one_call(tmp_path):
     assert again.stat().st_size > 1000
     with pytest.raises(TypeError, match="EpisodeResult or a Trace"):
         ocr.write_rrd(42, tmp_path / "bad.rrd")
+
+
+# --- What the world view shows: every drawn entity under a 2D view's origin ---------------------------
+
+DRAWN = ("Points2D:", "LineStrips2D:", "Ellipses2D:", "Boxes2D:", "SegmentationImage:")
+
+
+def view_origins(path: Path) -> dict[str, list[str]]:
+    """The embedded blueprint's views: class (``2D``, ``TimeSeries``, ``TextLog``) -> their origins."""
+    reader = RrdReader(str(path))
+    (blueprint,) = reader.blueprints()
+    out: dict[str, list[str]] = {}
+    for c in reader.stream(store=blueprint):
+        batch = c.to_record_batch()
+        if "ViewBlueprint:space_origin" in batch.schema.names:
+            (cls,) = batch.column("ViewBlueprint:class_identifier").to_pylist()[-1]
+            (origin,) = batch.column("ViewBlueprint:space_origin").to_pylist()[-1]
+            out.setdefault(cls, []).append("/" + origin.strip("/"))
+    return out
+
+
+def drawn_entities(path: Path) -> set[str]:
+    """Entities holding a 2D archetype (what a 2D view draws)."""
+    return {c.entity_path for c in RrdReader(str(path)).stream()
+            if any(n.startswith(DRAWN) for n in c.to_record_batch().schema.names)}
+
+
+def under(entity: str, origin: str) -> bool:
+    return origin == "/" or entity == origin or entity.startswith(origin.rstrip("/") + "/")
+
+
+def assert_world_view_shows(path: Path, expected: set[str]) -> None:
+    origins = view_origins(path)["2D"]
+    drawn = drawn_entities(path)
+    outside = sorted(e for e in drawn if not any(under(e, o) for o in origins))
+    assert not outside, f"drawn outside every 2D view's origin {origins}: {outside}"
+    assert expected <= drawn, f"missing: {sorted(expected - drawn)}"
+
+
+PER_ROBOT = ("robot", "goal", "travelled", "checks", "plan")
+
+
+def test_single_robot_world_view_shows_the_plan_and_everything_else(recorded):
+    path, _ = recorded
+    assert view_origins(path)["2D"] == ["/world"]
+    assert_world_view_shows(path, {f"/world/{e}" for e in (*PER_ROBOT, "map", "obstacles", "footprints")})
+
+
+def test_compare_world_views_show_each_planner_s_plan(tmp_path):
+    out = tmp_path / "cmp.rrd"
+    done = subprocess.run([sys.executable, "-m", "ompl_checkreset.cli", "compare", "--planners", "RRTConnect,RRT",
+                           "--preset", "dense", "--seed", "1", "--max-steps", "40", "--rrd", str(out), "--json"],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert sorted(view_origins(out)["2D"]) == ["/RRT/world", "/RRTConnect/world"]
+    assert_world_view_shows(out, {f"/{p}/world/{e}" for p in ("RRTConnect", "RRT")
+                                  for e in (*PER_ROBOT, "map", "obstacles", "footprints")})
+
+
+@pytest.mark.parametrize("share", [True, False])
+def test_fleet_world_view_shows_every_robot_s_plan(tmp_path, share):
+    out = tmp_path / "fleet.rrd"
+    args = ["run", "--preset", "paper", "--robots", "3", "--seed", "2", "--max-steps", "40", "--rrd", str(out)]
+    done = subprocess.run([sys.executable, "-m", "ompl_checkreset.cli", *args, *([] if share else ["--no-share"])],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert view_origins(out)["2D"] == ["/world"]
+    footprints = {"/world/footprints"} if share else {f"/world/robots/{i}/footprints" for i in range(3)}
+    # (Within 40 steps only robot 0 is sure to have checked.)
+    assert_world_view_shows(out, {f"/world/robots/{i}/{e}" for i in range(3) for e in PER_ROBOT if e != "checks"}
+                            | {"/world/robots/0/checks", "/world/map", "/world/obstacles"} | footprints)
+
+
+def test_checks_are_info_events_not_warnings(recorded):
+    path, result = recorded
+    levels = []
+    for c in RrdReader(str(path)).stream():
+        if c.entity_path == "/events/checks":
+            levels += c.to_record_batch().column("TextLog:level").to_pylist()
+    assert len(levels) == result.checks > 0
+    assert {x for (x,) in levels} == {"INFO"}
+
+
+def test_metrics_are_named_and_coloured_once(recorded):
+    path, _ = recorded
+    styled = {c.entity_path for c in RrdReader(str(path)).stream()
+              if c.is_static and "SeriesLines:names" in c.to_record_batch().schema.names}
+    assert styled == {f"/metrics/{m}" for m in ("clearance", "checks", "footprints_on_plan", "planning_time_ms")}
+
+
+def test_markers_keep_a_legible_size_on_a_large_map(recorded):
+    # On 500 x 500 cells a robot of radius 1 cell is under 2 points at true size: drawn at a minimum in UI
+    # points (a negative radius) instead; footprints keep their true size.
+    path, _ = recorded
+    radii = {}
+    for c in RrdReader(str(path)).stream():
+        batch = c.to_record_batch()
+        if c.entity_path in ("/world/robot", "/world/obstacles") and "Points2D:radii" in batch.schema.names:
+            radii.setdefault(c.entity_path, []).extend(x for row in batch.column("Points2D:radii").to_pylist()
+                                                       for x in row)
+    assert radii["/world/robot"] and all(r < 0 for r in radii["/world/robot"])
+    assert radii["/world/obstacles"] and all(r < 0 for r in radii["/world/obstacles"])
