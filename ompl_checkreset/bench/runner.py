@@ -15,34 +15,37 @@ from pathlib import Path
 from ompl_checkreset.bench.report import summary_markdown, write_ompl_logs, write_plots
 from ompl_checkreset.bench.table import ResultsFile, Row, key_of, make_row, write_parquet
 from ompl_checkreset.bench.worker import Job, Worker, run_isolated
-from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.errors import ConfigError, quote
+from ompl_checkreset.limits import MAX_SEEDS, MAX_TIMEOUT_S
 from ompl_checkreset.scenario import PRESETS, Scenario, build_scenario
 
 DEFAULT_TIMEOUT_S = 120.0
 
 
 def parse_seeds(text: str) -> list[int]:
-    """Seeds from ``"0:100"`` (0 to 99), ``"3"``, ``"1,5,9"`` or a mix (``"0:10,42"``)."""
+    """Seeds from ``"0:100"`` (0 to 99), ``"3"``, ``"1,5,9"`` or a mix (``"0:10,42"``); at most
+    ``MAX_SEEDS`` of them, each in ``[0, 2**63)`` (counted before the list is built)."""
     seeds: list[int] = []
+    shown = quote(text)
     for part in text.split(","):
         part = part.strip()
         try:
-            if ":" in part:
-                lo, hi = (int(v) for v in part.split(":"))
-                if hi <= lo:
-                    raise ValueError
-                seeds.extend(range(lo, hi))
-            elif part:
-                seeds.append(int(part))
+            bounds = [int(v) for v in part.split(":")] if part else []
         except ValueError:
-            raise ConfigError("seeds", f"must be N, A:B (A to B-1, B > A) or a comma-separated list, got {text!r}"
-                              ) from None
+            bounds = []
+        if part and (len(bounds) not in (1, 2) or (len(bounds) == 2 and bounds[1] <= bounds[0])):
+            raise ConfigError("seeds", f"must be N, A:B (A to B-1, B > A) or a comma-separated list, got {shown}")
+        if bounds and bounds[0] < 0:
+            raise ConfigError("seeds", f"must be non-negative, got {shown}")
+        if len(bounds) == 2 and bounds[1] - bounds[0] > MAX_SEEDS - len(seeds) or len(seeds) >= MAX_SEEDS:
+            raise ConfigError("seeds", f"must be at most {MAX_SEEDS} seeds, got {shown}")
+        seeds.extend(range(bounds[0], bounds[1]) if len(bounds) == 2 else bounds)
     if not seeds:
-        raise ConfigError("seeds", f"must name at least one seed, got {text!r}")
-    if any(s < 0 for s in seeds):
-        raise ConfigError("seeds", f"must be non-negative, got {text!r}")
+        raise ConfigError("seeds", f"must name at least one seed, got {shown}")
+    if any(s >= 2**63 for s in seeds):
+        raise ConfigError("seeds", f"must be below 2**63, got {shown}")
     if len(set(seeds)) != len(seeds):
-        raise ConfigError("seeds", f"must not repeat a seed, got {text!r}")
+        raise ConfigError("seeds", f"must not repeat a seed, got {shown}")
     return seeds
 
 
@@ -234,8 +237,8 @@ def sweep(
         resolved = {spec: resolve_scenario(spec) for spec in _names("scenarios", scenarios)}
     if not jobs >= 1:
         raise ConfigError("jobs", f"must be >= 1, got {jobs}")
-    if not timeout_s > 0:
-        raise ConfigError("timeout", f"must be > 0 seconds, got {timeout_s}")
+    if not 0 < timeout_s <= MAX_TIMEOUT_S:
+        raise ConfigError("timeout", f"must be > 0 and at most {MAX_TIMEOUT_S:g} seconds, got {timeout_s}")
     all_jobs = _jobs(resolved, policy_names, planner_names, seed_list)
 
     results = None
