@@ -37,6 +37,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from ompl_checkreset import planners as python_planners
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.objectives import ClearanceObjective, reduce_vertices
 from validity.ompl_adapter import raster_validity_fn
@@ -62,6 +63,16 @@ class PlannerSpec:
             anytime planner stops, where any other gives up.
         budget_s: the default of ``PlannerConfig.budget_s``: a safety net,
             except for threaded planners, which only the wall clock stops.
+        factory: ``None`` for OMPL's own planners (``getattr(ompl.geometric,
+            name)(si)``); for a planner written in Python, ``factory(si,
+            problem) -> ompl.base.Planner`` builds it with the
+            :class:`PlanningProblem` (its raster) at hand
+            (:mod:`ompl_checkreset.planners`).
+        space_time_factory: the same for the space-time bridge,
+            ``factory(si, problem, validity) -> ompl.base.Planner`` with the
+            ``SpaceTimeProblem`` and its prepared validator
+            (:mod:`ompl_checkreset.planning_spacetime`); ``None`` for a Python
+            planner that only plans in (x, y).
     """
 
     name: str
@@ -72,6 +83,8 @@ class PlannerSpec:
     optimizing: bool = False
     iterations: int = 5000
     budget_s: float = 10.0
+    factory: Callable | None = None
+    space_time_factory: Callable | None = None
 
 
 PLANNERS: dict[str, PlannerSpec] = {
@@ -99,6 +112,15 @@ PLANNERS: dict[str, PlannerSpec] = {
                     note="PRM* (threaded: not reproducible; 0.5 s per solve)"),
         PlannerSpec("AORRTC", anytime=True, optimizing=True, crashes=True,
                     note="segfaults or spins forever on the 500 x 500 world, and on re-solve, in ompl 2.0.1"),
+        # Written in Python (ompl_checkreset/planners/, docs/planners.md): deterministic (no sampling),
+        # not optimizing in the objective's sense (they never consult it: clearance is refused).
+        PlannerSpec("GridSearch", factory=python_planners.grid_search_factory,
+                    note="A* over the planning raster (8-connected, no corner cutting), then string pulling "
+                         "(Python, tcod)"),
+        PlannerSpec("SafeInterval", factory=python_planners.safe_interval_factory,
+                    space_time_factory=python_planners.safe_interval_space_time_factory,
+                    note="earliest arrival over the footprints' arrival times (--planning space-time); "
+                         "GridSearch in (x, y) (Python)"),
     )
 }
 
@@ -410,7 +432,9 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     si = ss.getSpaceInformation()
     # OMPL's resolution is a fraction of the space's extent.
     si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())
-    ss.setPlanner(getattr(og, spec.name)(si))
+    # OMPL's own by name; a Python planner from its factory, with the raster (kept referenced until the end).
+    planner = getattr(og, spec.name)(si) if spec.factory is None else spec.factory(si, problem)
+    ss.setPlanner(planner)
     s = space.allocState()
     s[0], s[1] = float(s_attach[0]), float(s_attach[1])
     g = space.allocState()

@@ -13,6 +13,11 @@ often does not exist from far away; the planner's *approximate* solution
 robot can get toward the goal with no check at all. The loop follows it,
 checks at its end and plans again.
 
+Python planners (``PlannerSpec.space_time_factory``, e.g. ``SafeInterval``)
+are built with the problem and the prepared validator at hand; one with
+only an (x, y) factory (GridSearch, VoronoiRoadmap) makes no space-time plan
+(a warning once), so the loop's (x, y) fallback plans instead.
+
 Same determinism as ``planning.py``: ``ou.RNG.setSeed`` before any OMPL
 object, iteration-count termination, the wall clock only as a safety net.
 
@@ -41,6 +46,7 @@ log = logging.getLogger(__name__)
 # Planners whose space-time use was tried from Python (others may work; they are allowed).
 SPACE_TIME_TESTED = ("RRT", "RRTConnect")
 _warned_objective: set[str] = set()
+_warned_xy_only: set[str] = set()
 
 
 @dataclass(frozen=True)
@@ -99,6 +105,12 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     if config.objective != "length" and config.objective not in _warned_objective:
         _warned_objective.add(config.objective)
         log.warning("objective %r is not applied to space-time plans (only to the xy fallback's)", config.objective)
+    if spec.factory is not None and spec.space_time_factory is None:
+        # A Python planner that plans in (x, y) only: no space-time plan (the loop's xy fallback plans).
+        if spec.name not in _warned_xy_only:
+            _warned_xy_only.add(spec.name)
+            log.warning("%s plans in (x, y) only: space-time planning falls back to (x, y) plans", spec.name)
+        return TimedPlan(PlanStatus.FAILED, empty.path, empty.times, time.perf_counter() - t_begin)
     v = problem.validity
     start = np.asarray(problem.start, dtype=float)
     goal = np.asarray(problem.goal, dtype=float)
@@ -155,7 +167,11 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     goal_region = Goal(si)
     goal_region.setThreshold(max(1e-6, min(problem.goal_tolerance, 0.5)))
     pdef.setGoal(goal_region)
-    planner = getattr(og, spec.name)(si)
+    if spec.space_time_factory is not None:
+        # A Python space-time planner (SafeInterval): it gets the problem and the prepared validator.
+        planner = spec.space_time_factory(si, problem, fast)
+    else:
+        planner = getattr(og, spec.name)(si)
     if hasattr(planner, "setRange"):
         # The space's extent is infinite, so OMPL's default range (a fraction of it) is useless.
         planner.setRange(float(max(5.0, 0.25 * v.max_speed * problem.horizon)))
@@ -169,7 +185,8 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     if not (exact or pdef.hasApproximateSolution()):
         return TimedPlan(PlanStatus.FAILED, empty.path, empty.times, time.perf_counter() - t_begin, count[0])
     path = og.PathGeometric(pdef.getSolutionPath())
-    if config.simplify != "none":
+    if config.simplify != "none" and spec.space_time_factory is None:
+        # (A Python space-time planner's path is already shortened: SafeInterval pulls it taut.)
         og.PathSimplifier(si).reduceVertices(path)
     xyt = np.array([_xyt(path.getState(i)) for i in range(path.getStateCount())])
     status = PlanStatus.EXACT if exact else PlanStatus.APPROXIMATE

@@ -1,0 +1,336 @@
+"""GridSearch: the source paper's Dijkstra, as A* over the planning raster, then any-angle shortening.
+
+The graph: every free sub-cell of the raster, 8-connected, a diagonal move
+only where both orthogonal neighbours are free (no corner cutting), moves of
+length 1 and sqrt 2 (in sub-cells). A* with the octile heuristic finds a
+shortest path on it; line-of-sight string pulling (:func:`common.string_pull`
+with the exact segment test :class:`common.RasterLine`) then drops every
+vertex it can, so the path may be shorter than the octile optimum (it is
+never longer).
+
+The search is python-tcod's ``tcod.path.Pathfinder`` (libtcod's A*, C) over a
+``CustomGraph`` built per solve: the cost array is the free mask, the
+diagonal edges carry the corner-cutting condition. It was measured against
+``scipy.sparse.csgraph.dijkstra`` (a cached static graph, edges masked per
+replan) and ``skimage.graph.MCP_Geometric`` (Dijkstra, no heuristic) on the
+replans of ``paper`` episodes: 1.2 to 1.9 s and 0.9 to 1.0 s per search on
+the 1000 x 1000 raster, against 20 to 50 ms for tcod (docs/planners.md).
+
+Exact lengths with integer weights: tcod's costs are int32, so moves weigh
+``Q`` (straight) and ``P`` (diagonal) with ``P / Q`` a continued-fraction
+convergent of sqrt 2 (19601 / 13860 unless the raster is huge). Two move
+counts ``a + b sqrt 2`` and ``a' + b' sqrt 2`` then compare as their weights
+do for paths of fewer than about ``1 / sqrt(6 |sqrt 2 - P / Q|)`` moves (9 500
+for 19601 / 13860).
+
+Speed (about 1 ms of search on a 1000 x 1000 raster, docs/planners.md): the
+tcod graph and pathfinder are kept between solves on rasters of one shape
+(allocating them costs 10 to 20 ms at that size), and A* breaks ties toward
+the goal (the heuristic weighs one unit more per move): among the many equally
+short 8-connected paths of open space plain A* expands them all, 5 to 10
+times the nodes. That heuristic overestimates by at most one unit per move,
+so the grid path is within a relative ``1 / Q`` (7.2e-5) of the shortest;
+``grid_path(..., exact=True)`` searches with the exact heuristic.
+
+Clearance: with ``margin = m`` the search and the shortening first run on
+the raster grown by ``m`` sub-cells (a square; left as it is within ``m + 1``
+of the start and the goal), and on the raster itself only if that finds no
+path. The bridge's factory asks for one cell (:data:`MARGIN_CELLS`).
+
+Deterministic: no randomness at all (the seed OMPL is given is not used).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+
+from ompl_checkreset.planners.common import (
+    RasterLine,
+    guarded,
+    query_endpoints,
+    sample_validity_raster,
+    set_solution,
+    space_bounds,
+    status,
+    string_pull,
+)
+
+# Continued-fraction convergents P / Q of sqrt 2, best first (diagonal, straight weights).
+_CONVERGENTS = ((19601, 13860), (8119, 5741), (3363, 2378), (1393, 985), (577, 408), (239, 169), (99, 70))
+_INT32_MAX = 2**31 - 1
+# Clearance the bridge's GridSearch keeps from blocked sub-cells where it can, cells. A shortest path
+# touches the footprints it passes, so the first growth of any of them conflicts with it and costs a
+# check; one cell of room cut the checks on `dense` from 33.5 to 18.5 (median of 8 seeds; RRTConnect
+# 27.5) for 1.019 instead of 1.025 path over straight line (docs/planners.md).
+MARGIN_CELLS = 1.0
+
+
+def _weights(moves: int) -> tuple[int, int]:
+    """The best (P, Q) whose costs and A* priorities stay below int32's maximum for paths of up to
+    ``moves`` moves."""
+    for p, q in _CONVERGENTS:
+        if 2 * (moves + 2) * (p + 1) < _INT32_MAX:
+            return p, q
+    return _CONVERGENTS[-1]
+
+
+def octile(dr: NDArray | int, dc: NDArray | int, p: int, q: int) -> NDArray | int:
+    """Integer octile distance with diagonal weight ``p`` and straight weight ``q``."""
+    dr, dc = np.abs(dr), np.abs(dc)
+    lo = np.minimum(dr, dc)
+    return p * lo + q * (np.maximum(dr, dc) - lo)
+
+
+class _Search:
+    """One tcod graph and pathfinder for rasters of one shape, reused across solves.
+
+    tcod's ``CustomGraph`` holds the cost and condition arrays it is given by
+    reference, so a new raster is copied into them in place; the pathfinder's
+    distance array is reset through its public ``distance`` and
+    ``rebuild_frontier``, and only the root's traversal entry needs resetting
+    (every other entry the path reads back is written by the search). That
+    saves the 10 to 20 ms of allocating them at 1000 x 1000.
+    """
+
+    def __init__(self, shape: tuple[int, int], p: int, q: int, tie_break: bool):
+        import tcod.path
+
+        rows, cols = shape
+        self.shape, self.p, self.q, self.tie_break = shape, p, q, tie_break
+        self.cost = np.zeros(shape, dtype=np.int8)
+        self.cond = {}
+        graph = tcod.path.CustomGraph(shape)
+        for d in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+            graph.add_edge(d, q, cost=self.cost)
+        for dy in (-1, 1):
+            for dx in (-1, 1):
+                cond = self.cond[dy, dx] = np.zeros(shape, dtype=np.int8)
+                graph.add_edge((dy, dx), p, cost=self.cost, condition=cond)
+        # Tie-breaking: one unit more per move than the true octile cost, so that among the many
+        # equally short 8-connected paths A* goes straight on instead of expanding them all. The
+        # heuristic then overestimates by at most one unit per remaining move: the path found is
+        # within a relative 1 / q of the shortest (7.2e-5 for q = 13860).
+        graph.set_heuristic(cardinal=q + tie_break, diagonal=p + tie_break)
+        self.graph = graph
+        self.pf = tcod.path.Pathfinder(graph)
+        self._max = np.iinfo(self.pf.distance.dtype).max
+
+    def _reset(self, free: NDArray[np.bool_], s: tuple[int, int]) -> None:
+        rows, cols = self.shape
+        np.copyto(self.cost, free, casting="unsafe")
+        for (dy, dx), cond in self.cond.items():
+            # Source (r, c) -> (r + dy, c + dx) needs (r + dy, c) and (r, c + dx) free.
+            sy = slice(max(0, -dy), rows - max(0, dy))
+            sx = slice(max(0, -dx), cols - max(0, dx))
+            ny = slice(max(0, dy), rows + min(0, dy))
+            nx = slice(max(0, dx), cols + min(0, dx))
+            out = cond.view(bool)
+            np.logical_and(free[ny, sx], free[sy, nx], out=out[sy, sx])
+        pf = self.pf
+        pf.distance[...] = self._max
+        pf.distance[s] = 0
+        pf.traversal[s] = s
+        pf.rebuild_frontier()
+
+    def run(self, free: NDArray[np.bool_], s: tuple[int, int], g: tuple[int, int]
+            ) -> tuple[NDArray[np.int64] | None, int]:
+        """A* from ``s`` to ``g`` over the free cells: ((M, 2) cells from s to g, cost) or (None, -1)."""
+        self._reset(free, s)
+        pf = self.pf
+        path = pf.path_to(g)
+        reached = int(pf.distance[g])
+        if reached == self._max or len(path) == 0 or tuple(path[-1]) != tuple(g) or tuple(path[0]) != tuple(s):
+            return None, -1
+        return np.asarray(path, dtype=np.int64), reached
+
+    def distances(self, free: NDArray[np.bool_] | None, s: tuple[int, int]) -> NDArray[np.int64]:
+        """Dijkstra from ``s`` over every free cell: costs (``-1`` where unreachable). With ``free`` None:
+        the distances of the last search, which must have exhausted its frontier (an A* that found
+        no path, or a Dijkstra): then every reachable cell carries its exact cost."""
+        if free is not None:
+            self._reset(free, s)
+            self.pf.resolve(None)
+        d = self.pf.distance.astype(np.int64)
+        d[d == self._max] = -1
+        return d
+
+    def path_from(self, target: tuple[int, int]) -> NDArray[np.int64]:
+        """After :meth:`distances`: the cells from the root to ``target``."""
+        return np.asarray(self.pf.path_to(target), dtype=np.int64)
+
+
+_searches: dict[tuple, _Search] = {}
+
+
+def _search(shape: tuple[int, int], p: int, q: int, tie_break: bool) -> _Search:
+    key = (shape, p, q, tie_break)
+    found = _searches.get(key)
+    if found is None:
+        _searches.clear()  # one raster shape at a time: 17 MB at 1000 x 1000
+        found = _searches[key] = _Search(shape, p, q, tie_break)
+    return found
+
+
+def grid_path(blocked: NDArray[np.bool_], s: tuple[int, int], g: tuple[int, int], *,
+              exact: bool = False) -> tuple[NDArray[np.int64] | None, float]:
+    """A shortest 8-connected, corner-cutting-free path of free cells from ``s`` to ``g`` (row, col).
+
+    Returns ``((M, 2) cells, length in sub-cells)`` or ``(None, inf)`` when
+    there is none (or an end is blocked). By default A* breaks ties toward
+    the goal, which keeps the length within a relative 1e-4 of the shortest
+    (:class:`_Search`); ``exact`` turns that off (plain A*, slower on open maps).
+    """
+    free = ~np.asarray(blocked, dtype=bool)
+    rows, cols = free.shape
+    for r, c in (s, g):
+        if not (0 <= r < rows and 0 <= c < cols) or not free[r, c]:
+            return None, math.inf
+    if s == g:
+        return np.array([s], dtype=np.int64), 0.0
+    free = np.ascontiguousarray(free)
+    # Weights sized for paths of up to 4 (rows + cols) moves; a longer path (or a negative distance,
+    # an overflow) is searched again with weights safe for one move per free cell.
+    guess = 4 * (rows + cols)
+    for bound in (guess, int(free.sum())):
+        p, q = _weights(bound)
+        cells, cost = _search(free.shape, p, q, not exact).run(free, s, g)
+        if cells is None:
+            return None, math.inf
+        if len(cells) <= bound and cost >= 0:
+            break
+    steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
+    return cells, float((steps == 1).sum() + math.sqrt(2.0) * (steps == 2).sum())
+
+
+def dilate(blocked: NDArray[np.bool_], m: int, keep_free: list[tuple[int, int]]) -> NDArray[np.bool_]:
+    """``blocked`` grown by ``m`` sub-cells (a square), except within ``m + 1`` of each cell of
+    ``keep_free`` where the original stands (so a start or goal beside an obstacle stays open)."""
+    # One sub-cell per pass and axis, by shifted ORs (3x faster than scipy.ndimage's 1D maximum filter).
+    out = np.array(blocked, dtype=bool)
+    for axis in (0, 1):
+        for _ in range(m):
+            prev = out.copy()
+            lo = [slice(None)] * 2
+            hi = [slice(None)] * 2
+            lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+            out[tuple(hi)] |= prev[tuple(lo)]
+            out[tuple(lo)] |= prev[tuple(hi)]
+    for r, c in keep_free:
+        sl = (slice(max(r - m - 1, 0), r + m + 2), slice(max(c - m - 1, 0), c + m + 2))
+        out[sl] = blocked[sl]
+    return out
+
+
+def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: NDArray, *,
+                   origin: NDArray | None = None, shorten: bool = True, margin: int = 0,
+                   stats: dict | None = None) -> NDArray[np.float64] | None:
+    """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
+    sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
+    of the grid path between, shortened unless ``shorten`` is off. ``None`` if start or goal is in a
+    blocked sub-cell or no path exists."""
+    o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
+    rows, cols = blocked.shape
+    su, sw = (np.asarray(start, dtype=float) - o) * k
+    gu, gw = (np.asarray(goal, dtype=float) - o) * k
+
+    def cell(u: float, w: float) -> tuple[int, int]:
+        return min(max(math.floor(w), 0), rows - 1), min(max(math.floor(u), 0), cols - 1)
+
+    t0 = time.perf_counter()
+    cells = None
+    if margin > 0:
+        wide = dilate(blocked, margin, [cell(su, sw), cell(gu, gw)])
+        cells, length = grid_path(wide, cell(su, sw), cell(gu, gw))
+        if cells is not None:
+            blocked = wide
+    if cells is None:
+        cells, length = grid_path(blocked, cell(su, sw), cell(gu, gw))
+    if stats is not None:
+        stats.update(search_s=time.perf_counter() - t0, grid_length=length / k)
+    if cells is None:
+        return None
+    uw = np.vstack([[su, sw], cells[:, ::-1] + 0.5, [gu, gw]])
+    if shorten:
+        line = RasterLine(blocked)
+        uw = string_pull(uw, lambda a, b: line.clear(a[0], a[1], b[0], b[1]))
+    # Drop repeated points (the start or goal at its cell's centre).
+    keep = np.ones(len(uw), dtype=bool)
+    keep[1:] = np.any(np.diff(uw, axis=0) != 0, axis=1)
+    keep[-1] = True
+    uw = uw[keep]
+    if len(uw) == 1:
+        uw = np.vstack([uw, uw])
+    return uw / k + o
+
+
+class GridSearch(ob.Planner):
+    """A* over a raster, then string pulling, as an OMPL planner (module docstring).
+
+    Args:
+        si: the space information (a 2D ``RealVectorStateSpace``).
+        blocked: the raster of forbidden states (``[row = y k, col = x k]``, cells from the origin
+            0), e.g. the bridge's planning raster; ``None``: sampled from the validity checker at
+            sub-cell centres (``1 / k`` apart from the bounds' low corner) when ``solve`` is first called.
+        cells_per_unit: ``k``.
+        shorten: string pulling after the search (on by default).
+        margin: sub-cells of clearance kept where possible (module docstring); 0 by default.
+
+    With a sampled raster, sub-cells are only known at their centres, so
+    every motion of the path is also checked with ``si.checkMotion`` and the
+    solve fails if one is refused (use a finer ``k`` then). With a given
+    raster the exact segment test is the validity checker's own rule.
+    ``last_stats`` holds the search time and grid path length of the last solve.
+    """
+
+    def __init__(self, si, blocked: NDArray[np.bool_] | None = None, cells_per_unit: float = 2, *,
+                 shorten: bool = True, margin: int = 0, name: str = "GridSearch"):
+        super().__init__(si, name)
+        self._si = si
+        self._blocked = None if blocked is None else np.asarray(blocked, dtype=bool)
+        self._origin = None if blocked is not None else space_bounds(si)[0]
+        self._k = float(cells_per_unit)
+        self._sampled = blocked is None
+        self.shorten = shorten
+        self.margin = margin
+        self.last_stats: dict = {}
+
+    @guarded
+    def solve(self, ptc):
+        t0 = time.perf_counter()
+        ends = query_endpoints(self, ptc)
+        if ends is None:
+            return status("INVALID_START")
+        start, goal = ends
+        si = self._si
+        if self._blocked is None:
+            self._blocked, self._origin = sample_validity_raster(si, 1.0 / self._k)
+        origin = np.zeros(2) if self._origin is None else self._origin
+        stats: dict = {}
+        path = plan_on_raster(self._blocked, self._k, start, goal, origin=origin, shorten=self.shorten,
+                              margin=self.margin, stats=stats)
+        stats["time_s"] = time.perf_counter() - t0
+        self.last_stats = stats
+        if path is None:
+            return status("TIMEOUT") if ptc() else status("ABORT")
+        if self._sampled and not _motions_ok(si, path):
+            return status("ABORT")
+        return set_solution(self, path)
+
+    def clear(self) -> None:
+        super().clear()
+
+
+def _motions_ok(si, path: NDArray) -> bool:
+    # States from allocState belong to their Python objects (freeState too would free them twice).
+    a, b = si.allocState(), si.allocState()
+    for p, q in zip(path[:-1], path[1:], strict=True):
+        a[0], a[1] = float(p[0]), float(p[1])
+        b[0], b[1] = float(q[0]), float(q[1])
+        if not si.checkMotion(a, b):
+            return False
+    return True
