@@ -2,13 +2,30 @@
 
 from __future__ import annotations
 
+import math
+import os
+import stat
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import IO, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.errors import ConfigError, quote, shorten
+from ompl_checkreset.limits import (
+    MAX_OBSTACLE_STEPS,
+    MAX_OBSTACLES,
+    MAX_PLAN_POINTS,
+    MAX_SIDE,
+    MAX_SIM_TIME,
+    MAX_STEPS,
+    MAX_TRACE_BYTES,
+    MAX_TRACE_MEMBERS,
+    MAX_TRACE_VALUE,
+    QUOTE_PATH_CHARS,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,31 +95,15 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
-        """Read a trace written by :meth:`save`; :class:`ConfigError` if it is not one."""
-        try:
-            z = np.load(Path(path), allow_pickle=False)
-        except OSError as e:
-            raise ConfigError("trace", f"cannot read {str(path)!r}: {e.strerror or e}") from None
-        except Exception as e:  # numpy raises EOFError, ValueError, BadZipFile... on non-npz input
-            raise ConfigError("trace", f"{str(path)!r} is not a trace file (.npz): {type(e).__name__}") from None
-        if not isinstance(z, np.lib.npyio.NpzFile):
-            raise ConfigError("trace", f"{str(path)!r} is not a trace file (.npz): a single array")
-        try:
-            with z:
-                data = {k: z[k] for k in z.files}
-        except Exception as e:
-            raise ConfigError("trace", f"{str(path)!r} is a damaged .npz file: {type(e).__name__}") from None
-        missing = [f.name for f in fields(cls) if f.name not in data and f.name != "risk_eps"]
-        if missing:
-            raise ConfigError("trace", f"{str(path)!r} lacks fields: {', '.join(missing)}")
-        kw = {f.name: data[f.name] for f in fields(cls) if f.name in data}
-        for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
-            kw[name] = float(kw[name])
-        kw["seed"] = int(kw["seed"])
-        kw["footprint"] = str(kw["footprint"])
-        if "risk_eps" in kw:
-            kw["risk_eps"] = float(kw["risk_eps"])
-        return cls(**kw)
+        """Read a trace written by :meth:`save`; :class:`ConfigError` (field ``trace``) naming the array at
+        fault if it is not one.
+
+        Every array's shape and dtype are checked against the others from the ``.npy``
+        headers before any data is read (a header may declare gigabytes), then its
+        values: finite floats, indices in range (``docs/trace.md``; the limits are
+        :mod:`ompl_checkreset.limits`).
+        """
+        return cls(**_read_trace(Path(path)))
 
     def equals(self, other: Trace) -> bool:
         """Field-by-field exact equality."""
@@ -112,3 +113,234 @@ class Trace:
             return bool(np.array_equal(a, b, equal_nan=nan_ok))
 
         return all(same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+
+# -- reading a trace file ------------------------------------------------------------------------
+
+# Each array's kind and shape; a letter is a size shared by the arrays that name it (T1 = T + 1 instants,
+# N obstacles, K checks, P plans, P1 = P + 1, M plan vertices, H x W the map). Checked in this order: an
+# array that disagrees with the ones before it is the one named.
+_LAYOUT: dict[str, tuple[str, tuple[str | int, ...]]] = {
+    "time": ("float", ("T1",)),
+    "robot": ("float", ("T1", 2)),
+    "obstacles": ("float", ("T1", "N", 2)),
+    "robot_radius": ("float", ()),
+    "obstacle_radius": ("float", ("N",)),
+    "robot_speed": ("float", ()),
+    "obstacle_speed": ("float", ("N",)),
+    "dt": ("float", ()),
+    "start": ("float", (2,)),
+    "goal": ("float", (2,)),
+    "goal_tolerance": ("float", ()),
+    "checks": ("int", ("K",)),
+    "static_map": ("bool", ("H", "W")),
+    "plan_steps": ("int", ("P",)),
+    "plan_offsets": ("int", ("P1",)),
+    "plan_points": ("float", ("M", 2)),
+    "plan_times": ("float", ("M",)),
+    "seed": ("int", ()),
+    "seen_step": ("int", ("T1", "N")),
+    "footprint": ("str", ()),
+    "risk_eps": ("float", ()),
+}
+_OPTIONAL = ("risk_eps",)  # traces written before it existed load with nan
+_KINDS = {"float": "fiu", "int": "iu", "bool": "b", "str": "U"}
+_MAX_FOOTPRINT_CHARS = 16
+# Most a size may be (T1 and N also by their product, below).
+_MOST = {"T1": MAX_STEPS + 1, "N": MAX_OBSTACLES, "H": MAX_SIDE, "W": MAX_SIDE, "M": MAX_PLAN_POINTS,
+         "K": MAX_STEPS + 1, "P": MAX_STEPS + 1}
+
+
+class _ArrayError(Exception):
+    """One array is wrong (turned into the ConfigError naming the file and the array)."""
+
+    def __init__(self, name: str, message: str):
+        super().__init__(f"{name}: {message}")
+
+
+def _read_trace(path: Path) -> dict[str, Any]:
+    where = quote(str(path), QUOTE_PATH_CHARS)
+
+    def refuse(message: str) -> ConfigError:
+        return ConfigError("trace", f"{where}: {message}")
+
+    try:
+        f = path.open("rb")
+    except OSError as e:
+        raise ConfigError("trace", f"cannot read {where}: {e.strerror or e}") from None
+    with f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise refuse("is not a regular file (a trace is a zip archive, read by seeking)")
+        if st.st_size > MAX_TRACE_BYTES:
+            raise refuse(f"is {st.st_size} bytes; a trace may have at most {MAX_TRACE_BYTES} "
+                         f"({MAX_TRACE_BYTES / 2**20:g} MiB)")
+        if f.read(6) == b"\x93NUMPY":
+            raise refuse("is a single array (.npy), not a trace file (.npz)")
+        f.seek(0)
+        try:
+            with zipfile.ZipFile(f) as z:
+                return _read_members(z, refuse)
+        except _ArrayError as e:
+            raise refuse(str(e)) from None
+        except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError) as e:
+            raise refuse(f"is not a trace file (.npz): {shorten(e, QUOTE_PATH_CHARS)}") from None
+
+
+def _read_members(z: zipfile.ZipFile, refuse) -> dict[str, Any]:
+    infos = z.infolist()
+    if len(infos) > MAX_TRACE_MEMBERS:
+        raise refuse(f"has {len(infos)} members; a trace has {len(_LAYOUT)} (at most {MAX_TRACE_MEMBERS} allowed)")
+    members = {i.filename.removesuffix(".npy"): i for i in infos if i.filename.endswith(".npy")}
+    missing = [k for k in _LAYOUT if k not in members and k not in _OPTIONAL]
+    if missing:
+        names = ", ".join(missing[:6]) + (", ..." if len(missing) > 6 else "")
+        raise refuse(f"lacks {len(missing)} of a trace's arrays: {names}")
+    names = [k for k in _LAYOUT if k in members]
+    # 1. Shapes and dtypes, from the headers alone.
+    headers = {k: _header(z, members[k], k) for k in names}
+    sizes: dict[str, int] = {}
+    for k in names:
+        _check_layout(k, *headers[k], sizes)
+    total = sum(math.prod(shape) * dtype.itemsize for shape, dtype in headers.values())
+    if total > MAX_TRACE_BYTES:
+        raise refuse(f"declares {total} bytes of arrays; a trace may have at most {MAX_TRACE_BYTES}")
+    # 2. The data, then the values.
+    arrays = {k: _data(z, members[k], k, headers[k]) for k in names}
+    return _check_values(arrays)
+
+
+def _header(z: zipfile.ZipFile, info: zipfile.ZipInfo, name: str) -> tuple[tuple[int, ...], np.dtype]:
+    try:
+        with z.open(info) as f:
+            shape, _, dtype = _read_header(f)
+    except _ArrayError:
+        raise
+    except Exception as e:  # zipfile, zlib and numpy raise their own on damaged input
+        raise _ArrayError(name, f"damaged array header ({type(e).__name__}: {shorten(e, 80)})") from None
+    if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None:
+        raise _ArrayError(name, f"must be a plain array, got dtype {shorten(dtype, 40)} (objects are never loaded)")
+    return shape, dtype
+
+
+def _read_header(f: IO[bytes]) -> tuple[tuple[int, ...], bool, np.dtype]:
+    version = np.lib.format.read_magic(f)
+    if version == (1, 0):
+        return np.lib.format.read_array_header_1_0(f)
+    if version == (2, 0):
+        return np.lib.format.read_array_header_2_0(f)
+    raise ValueError(f".npy format version {version[0]}.{version[1]} (1.0 and 2.0 are read)")
+
+
+def _check_layout(name: str, shape: tuple[int, ...], dtype: np.dtype, sizes: dict[str, int]) -> None:
+    kind, spec = _LAYOUT[name]
+    if dtype.kind not in _KINDS[kind] and not (kind == "int" and dtype.kind == "f" and 0 in shape):
+        want = {"float": "numbers", "int": "integers", "bool": "booleans", "str": "a string"}[kind]
+        raise _ArrayError(name, f"must hold {want}, got dtype {dtype}")
+    if kind == "str" and dtype.itemsize > 4 * _MAX_FOOTPRINT_CHARS:
+        raise _ArrayError(name, f"must be a short string, got one of {dtype.itemsize // 4} characters")
+    shown = _fill(spec, {"T1": "T+1", "P1": "P+1"})
+    if len(shape) != len(spec):
+        raise _ArrayError(name, f"must have shape {shown}, got {shape}")
+    for d, n in zip(spec, shape, strict=True):
+        if isinstance(d, int):
+            want = d
+        elif d == "P1":  # plan_steps, read before, set P
+            want = sizes["P"] + 1
+        else:
+            if d not in sizes:
+                low = 1 if d in ("T1", "H", "W") else 0
+                if not low <= n <= _MOST[d]:
+                    raise _ArrayError(name, f"must have shape {shown} with {d} in [{low}, {_MOST[d]}], got {shape}")
+                sizes[d] = n
+            want = sizes[d]
+        if n != want:
+            raise _ArrayError(name, f"must have shape {shown} = {_fill(spec, sizes)}, got {shape}")
+    if "N" in spec and (sizes["T1"] - 1) * sizes["N"] > MAX_OBSTACLE_STEPS:
+        raise _ArrayError(name, f"holds {sizes['T1'] - 1} steps of {sizes['N']} obstacles; at most "
+                          f"{MAX_OBSTACLE_STEPS:.0e} obstacle-steps are allowed")
+
+
+def _fill(spec: tuple[str | int, ...], sizes: dict[str, Any]) -> str:
+    """``spec`` as a shape, its letters replaced by ``sizes`` where known (``P1`` by ``P + 1``)."""
+    def one(d: str | int) -> str:
+        if d == "P1" and "P1" not in sizes:
+            return str(sizes["P"] + 1) if "P" in sizes else "P+1"
+        return str(sizes.get(d, d)) if isinstance(d, str) else str(d)
+
+    return "(" + ", ".join(one(d) for d in spec) + ("," if len(spec) == 1 else "") + ")"
+
+
+def _data(z: zipfile.ZipFile, info: zipfile.ZipInfo, name: str, header: tuple) -> np.ndarray:
+    try:
+        with z.open(info) as f:
+            a = np.lib.format.read_array(f, allow_pickle=False)
+    except Exception as e:
+        raise _ArrayError(name, f"damaged array data ({type(e).__name__}: {shorten(e, 80)})") from None
+    if a.shape != header[0]:
+        raise _ArrayError(name, f"damaged array: header and data disagree ({a.shape} read)")
+    kind = _LAYOUT[name][0]
+    if kind == "float":
+        return a.astype(np.float64)
+    if kind == "int":
+        if a.dtype.kind == "u" and a.size and a.max() >= 2**63:
+            raise _ArrayError(name, "holds integers of 2**63 or more")
+        return a.astype(np.int64)
+    return a
+
+
+def _check_values(a: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The trace's fields from its arrays, once every value is checked."""
+    from ompl_checkreset.scenario import FOOTPRINTS
+
+    steps = len(a["time"]) - 1
+    footprint = str(a["footprint"])
+    if footprint not in FOOTPRINTS:
+        raise _ArrayError("footprint", f"must be one of {', '.join(FOOTPRINTS)}, got {quote(footprint)}")
+    eps = float(a["risk_eps"]) if "risk_eps" in a else math.nan
+    if footprint == "risk" and not 0 < eps < 1:
+        raise _ArrayError("risk_eps", f"must be in (0, 1) for risk footprints, got {eps!r}")
+    if not (math.isnan(eps) or 0 <= eps <= 1):
+        raise _ArrayError("risk_eps", f"must be nan or a probability, got {eps!r}")
+    for name, (kind, _) in _LAYOUT.items():
+        if kind != "float" or name == "risk_eps":
+            continue
+        v = a[name]
+        if not np.all(np.isfinite(v)):
+            raise _ArrayError(name, "must be finite (it holds nan or inf)")
+        if v.size and np.max(np.abs(v)) > MAX_TRACE_VALUE:
+            raise _ArrayError(name, f"must be at most {MAX_TRACE_VALUE:g} in size, got {np.max(np.abs(v)):g}")
+    for name in ("robot_radius", "goal_tolerance", "obstacle_radius", "obstacle_speed"):
+        if np.any(a[name] < 0):
+            raise _ArrayError(name, "must be >= 0")
+    for name in ("dt", "robot_speed"):
+        if not a[name] > 0:
+            raise _ArrayError(name, f"must be > 0, got {float(a[name])!r}")
+    dt = float(a["dt"])
+    if steps * dt > MAX_SIM_TIME:
+        raise _ArrayError("dt", f"times the steps ({steps}) must be at most {MAX_SIM_TIME:g} time units, got {dt:g}")
+    if a["time"][0] < 0 or np.any(np.diff(a["time"]) < 0) or a["time"][-1] > MAX_SIM_TIME:
+        raise _ArrayError("time", f"must rise from 0 to at most {MAX_SIM_TIME:g}")
+    for name in ("checks", "plan_steps"):
+        v = a[name]
+        if v.size and (v.min() < 0 or v.max() > steps):
+            raise _ArrayError(name, f"must be steps in [0, {steps}], got values in [{v.min()}, {v.max()}]")
+    if np.any(np.diff(a["plan_steps"]) < 0):
+        raise _ArrayError("plan_steps", "must not decrease (plans are adopted in order)")
+    off = a["plan_offsets"]
+    m = len(a["plan_points"])
+    if off[0] != 0 or off[-1] != m or np.any(np.diff(off) < 0):
+        raise _ArrayError("plan_offsets", f"must rise from 0 to len(plan_points) = {m}, got {quote(off.tolist())}")
+    seen = a["seen_step"]
+    if seen.size and (seen.min() < -1 or seen.max() > steps):
+        raise _ArrayError("seen_step", f"must be steps in [-1, {steps}], got values in [{seen.min()}, {seen.max()}]")
+    if np.any(seen > np.arange(steps + 1)[:, None]):
+        raise _ArrayError("seen_step", "row k must hold sightings up to step k (known when step k was decided)")
+    seed = int(a["seed"])
+    if not 0 <= seed < 2**63:
+        raise _ArrayError("seed", f"must be in [0, 2**63), got {quote(seed)}")
+    out: dict[str, Any] = dict(a)
+    for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
+        out[name] = float(a[name])
+    out.update(seed=seed, footprint=footprint, risk_eps=eps)
+    return out
