@@ -56,8 +56,11 @@ def crossing_layout(scenario: Scenario, count: int) -> tuple[Pair, ...]:
     from robot 0's start about the centre, and is bound for the point
     opposite it through the centre.
     """
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
-        raise ConfigError("robots", f"must be a whole number of robots >= 1, got {count!r}")
+    from ompl_checkreset.errors import quote
+    from ompl_checkreset.limits import MAX_ROBOTS
+
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or not 1 <= count <= MAX_ROBOTS:
+        raise ConfigError("robots", f"must be a whole number of robots in [1, {MAX_ROBOTS}], got {quote(count)}")
     c = np.array([scenario.width, scenario.height], dtype=float) / 2.0
     half = c - scenario.robot_radius - 1e-9
     start = np.asarray(scenario.start, dtype=float)
