@@ -121,6 +121,8 @@ PLANNERS: dict[str, PlannerSpec] = {
                     space_time_factory=python_planners.safe_interval_space_time_factory,
                     note="earliest arrival over the footprints' arrival times (--planning space-time); "
                          "GridSearch in (x, y) (Python)"),
+        PlannerSpec("VoronoiRoadmap", factory=python_planners.voronoi_roadmap_factory,
+                    note="the paper's planner: Voronoi roadmap, Dijkstra, recursive waypoint splitting (Python)"),
     )
 }
 
