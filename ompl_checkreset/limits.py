@@ -51,8 +51,9 @@ MAX_SCEN_BYTES = 8 * 2**20
 MAX_YAML_BYTES = 2**20
 # YAML nesting depth (a ROS map file is one flat mapping; the origin a list in it).
 MAX_YAML_DEPTH = 16
-# A map image file (its pixel size is limited from the header, to MAX_SIDE x MAX_SIDE).
-MAX_IMAGE_BYTES = 256 * 2**20
+# A map image file (its pixels are limited from the header, to MAX_SIDE x MAX_SIDE): 4096 x 4096
+# RGBA pixels take 64 MiB uncompressed.
+MAX_IMAGE_BYTES = 80 * 2**20
 # A trace (.npz): the sum of its arrays' sizes as their headers declare them; the largest trace
 # within the limits above (10^7 obstacle-steps, a 4096 x 4096 map) takes ~300 MB.
 MAX_TRACE_BYTES = 512 * 2**20
@@ -92,7 +93,7 @@ def read_bounded(path: str | Path, field: str, limit: int, what: str = "file") -
                 raise ConfigError(field, f"{name} is {st.st_size} bytes; {too_big}")
             data = f.read(limit + 1)
     except OSError as e:
-        raise ConfigError(field, f"cannot read {name}: {e.strerror or e}") from None
+        raise ConfigError(field, f"cannot read {what} {name}: {e.strerror or e}") from None
     if len(data) > limit:
         raise ConfigError(field, f"{name} holds more than {limit} bytes; {too_big}")
     return data

@@ -23,10 +23,6 @@ from typing import Any
 import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
-from PIL import Image
-from scipy import ndimage
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import depth_first_order
 
 from ompl_checkreset.errors import ConfigError, as_point, quote, shorten
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static, static_raster
@@ -204,7 +200,7 @@ class ScenEntry:
 
 def read_movingai_scen(path: str | Path) -> list[ScenEntry]:
     """A Moving AI ``.scen`` file (``version 1``): one :class:`ScenEntry` per non-blank line."""
-    lines = _read_lines(path, "scen", MAX_SCEN_BYTES, "scenario file (.scen)")
+    lines = _read_lines(path, "scen", MAX_SCEN_BYTES, ".scen file")
     where = _where(path)
 
     def fail(lineno: int, message: str) -> ConfigError:
@@ -355,9 +351,15 @@ def read_ros_map(path: str | Path) -> GridMap:
 def _read_image(path: Path, where: str) -> NDArray[np.uint8]:
     """The pixels of a map image, refused from its header when it is bigger than
     ``MAX_SIDE`` x ``MAX_SIDE`` or of a mode map_server does not read (before decoding)."""
+    from PIL import Image  # imported on first use, as SciPy below: a refusal needs neither
+
     name = _where(path)
-    if not path.exists():
-        raise ConfigError("map", f"image file {name} of {where} does not exist")
+    try:
+        path.stat()
+    except FileNotFoundError:
+        raise ConfigError("map", f"image file {name} of {where} does not exist") from None
+    except OSError as e:  # a name too long...
+        raise ConfigError("map", f"cannot read image {name} of {where}: {e.strerror or e}") from None
     data = read_bounded(path, "map", MAX_IMAGE_BYTES, "map image")
     try:
         with warnings.catch_warnings():
@@ -467,6 +469,9 @@ def _spanning_tree(ny: int, nx: int, rng: np.random.Generator) -> tuple[NDArray[
     # labels make a randomized DFS, run in compiled code (a Python loop over
     # 10^6 cells would take seconds).
     label = rng.permutation(n)
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import depth_first_order
+
     g = csr_matrix(
         (np.ones(2 * a.size, dtype=np.int8), (np.r_[label[a], label[b]], np.r_[label[b], label[a]])), shape=(n, n)
     )
@@ -648,6 +653,8 @@ def _label(free: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
     # 8-connected: OMPL checks a motion at points `resolution` apart, so it cuts
     # the corner where two free sub-cells touch diagonally (safe: the margin is
     # half that step); it cannot skip a whole blocked sub-cell.
+    from scipy import ndimage
+
     labels, n = ndimage.label(free, structure=_EIGHT)
     return labels, int(n)
 

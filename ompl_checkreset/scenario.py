@@ -654,6 +654,14 @@ def build_scenario(
     return sc.replace(**changes) if changes else sc
 
 
+def _exists(p: Path) -> bool:
+    """``p.exists()``, false for a name the system refuses (too long) rather than an error."""
+    try:
+        return p.exists()
+    except OSError:
+        return False
+
+
 def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file: str | Path | None,
                  scen_index: int | None) -> dict[str, Any]:
     """``changes`` plus those of the map file and the ``.scen`` line (start and goal from the line unless given)."""
@@ -670,7 +678,7 @@ def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file
         # try that beside the .scen file, then the bare file name.
         named = Path(maps.select_scen(entries, index).map)
         here = Path(scen_file).parent
-        map_path = str(next((p for p in (here / named, here / named.name) if p.exists()), here / named))
+        map_path = str(next((p for p in (here / named, here / named.name) if _exists(p)), here / named))
     grid = maps.load_map(map_path)
     start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
     changes.setdefault("start", start)
