@@ -8,11 +8,16 @@ import json
 import logging
 import math
 import os
+import signal
+import stat
 import sys
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
-from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.errors import ConfigError, quote, shorten
+from ompl_checkreset.limits import MAX_ERROR_LINE, QUOTE_PATH_CHARS
 from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, build_scenario
 
 
@@ -50,7 +55,7 @@ class _Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D102
-        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        sys.stderr.write(shorten(f"{self.prog}: error: {message}", MAX_ERROR_LINE) + "\n")
         sys.exit(2)
 
 
@@ -247,34 +252,75 @@ def _print_fleet(summary: dict) -> None:
     print(f"  wall time {s['wall_time_s']:.3f} s ({1000 * s['wall_time_per_step_s']:.2f} ms per step)")
 
 
-def _cmd_fleet(args: argparse.Namespace, sc: Scenario, pconf, cconf) -> int:
-    from pathlib import Path
+def _robot_trace_path(base: str, i: int) -> str:
+    """Robot ``i``'s trace file of a fleet run with ``--trace base``."""
+    b = Path(base)
+    return str(b.with_name(f"{b.stem}.robot{i}{b.suffix or '.npz'}"))
 
+
+def _cmd_fleet(args: argparse.Namespace, sc: Scenario, pconf, cconf) -> int:
     from ompl_checkreset.fleet import fleet_of, run_fleet, with_sharing_baseline
 
     if args.policy != "check-and-reset":
-        raise ConfigError("policy", f"a fleet runs check-and-reset only, got {args.policy!r}")
+        raise ConfigError("policy", f"a fleet runs check-and-reset only, got {quote(args.policy)}")
     comm = math.inf if args.comm_range is None else args.comm_range
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     size = len(fleet_of(sc, args.robots))
-    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}-fleet", robots=size) as rec:
+    if args.trace:
+        _check_output(_robot_trace_path(args.trace, 0), "trace")
+    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}-fleet", robots=size,
+                                  progress=args.progress) as rec:
         result = run_fleet(sc, pconf, robots=args.robots, share=not args.no_share, comm_range=comm,
                            policy_config=cconf, recording=rec)
         if not args.no_share and not args.no_baseline and len(result.robots) > 1:
             result = with_sharing_baseline(result, sc, pconf, policy_config=cconf)
+        args.progress.finished = True
     if args.trace:
-        base = Path(args.trace)
         for i, r in enumerate(result.robots):
-            _save_trace(r.trace, str(base.with_name(f"{base.stem}.robot{i}{base.suffix or '.npz'}")))
+            _save_trace(r.trace, _robot_trace_path(args.trace, i))
     _emit(result.summary(), args.json, _print_fleet)
     return 0
 
 
-def _save_trace(trace, path: str) -> None:
+def _check_output(path: str, field: str) -> None:
+    """Refuse, before any work, a file that cannot be written (and leave nothing behind)."""
+    name = quote(path, QUOTE_PATH_CHARS)
+    if not path:
+        raise ConfigError(field, "must name a file, got ''")
+    p = Path(path)
     try:
-        trace.save(path)
+        if p.is_dir():
+            raise ConfigError(field, f"{name} is a folder; name a file in it")
+        parent = p.absolute().parent
+        if not parent.is_dir():
+            raise ConfigError(field, f"cannot write {name}: {quote(str(parent), QUOTE_PATH_CHARS)} is not a folder")
+        existed = p.exists()
+        with p.open("ab"):
+            pass
+        if not existed:
+            p.unlink()
+    except OSError as e:  # a name too long, no permission, a read-only file system...
+        raise ConfigError(field, f"cannot write {name}: {e.strerror or e}") from None
+
+
+def _save_trace(trace, path: str) -> None:
+    """Write ``trace`` to ``path`` whole or not at all: through a temporary file renamed into place (a
+    regular file's place: a device such as /dev/null is written to directly)."""
+    p = Path(path)
+    tmp = p.with_name(f".{p.name}.partial")
+    try:
+        special = p.exists() and not stat.S_ISREG(p.stat().st_mode)
+        if special:
+            trace.save(p)
+            return
+        try:
+            trace.save(tmp)
+            os.replace(tmp, p)
+        finally:
+            if tmp.exists():
+                tmp.unlink()  # the write failed or was interrupted
     except OSError as e:
-        raise ConfigError("trace", f"cannot write {path!r}: {e.strerror or e}") from None
+        raise ConfigError("trace", f"cannot write {quote(path, QUOTE_PATH_CHARS)}: {e.strerror or e}") from None
 
 
 def _emit(summary: dict, as_json: bool, human) -> None:
@@ -295,13 +341,15 @@ def _planner_config(args: argparse.Namespace, name: str):
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s: %(message)s", stream=sys.stderr)
+    if args.rrd is not None:
+        _check_output(args.rrd, "rrd")
+    sc = _scenario(args)  # before OMPL is imported: bad input is refused sooner
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.planning import set_ompl_verbosity
 
-    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
-                        format="%(levelname)s: %(message)s", stream=sys.stderr)
     set_ompl_verbosity(args.verbose)
-    sc = _scenario(args)
     fleet = args.robots is not None or sc.robots is not None
     if not fleet:
         for flag, given in (("no_share", args.no_share), ("comm_range", args.comm_range is not None),
@@ -312,47 +360,62 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)
+    if args.trace:
+        _check_output(args.trace, "trace")
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
-    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}") as rec:
+    with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}", progress=args.progress) as rec:
         result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec)
+        args.progress.finished = True
     if args.trace:
         _save_trace(result.trace, args.trace)
     _emit(result.summary(), args.json, _print_human)
     return 0
 
 
+@dataclass
+class _Progress:
+    """How far a command got: what the line of an interrupted one says."""
+
+    recording: str | None = None  # the recording it opened
+    finished: bool = False  # every episode ran to its end (the recording is complete)
+
+
 @contextlib.contextmanager
 def _recording(path: str | None, recording_id: str, prefixes: Sequence[str] = ("",),
-               robots: int = 0) -> Iterator[object]:
+               robots: int = 0, progress: _Progress | None = None) -> Iterator[object]:
     """A Rerun recording stream writing to ``path`` (``None`` when no path is given)."""
     if path is None:
         yield None
         return
+    _check_output(path, "rrd")  # before Rerun, which would print its own warning as well
     from ompl_checkreset.recording import episode_blueprint, open_recording
 
-    parent = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
-        raise ConfigError("rrd", f"cannot write {path!r}: {parent!r} is not a writable folder")
     try:
         rec = open_recording(path, recording_id, episode_blueprint(prefixes, robots))
     except Exception as e:  # rerun raises its own error types for unwritable paths
-        raise ConfigError("rrd", f"cannot write {path!r}: {e}") from None
+        raise ConfigError("rrd", f"cannot write {quote(path, QUOTE_PATH_CHARS)}: {shorten(e)}") from None
+    if progress is not None:
+        progress.recording = path
     with rec:
         yield rec
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from ompl_checkreset.recording import record_trace
     from ompl_checkreset.trace import Trace
 
-    trace = Trace.load(args.trace)
-    with _recording(args.rrd, f"replay-{trace.seed}") as rec:
+    _check_output(args.rrd, "rrd")
+    trace = Trace.load(args.trace)  # checked whole before Rerun is imported
+    from ompl_checkreset.recording import record_trace
+
+    with _recording(args.rrd, f"replay-{trace.seed}", progress=args.progress) as rec:
         record_trace(trace, rec, label=f"seed {trace.seed}")
+        args.progress.finished = True
     print(f"wrote {args.rrd} ({trace.steps} steps, {len(trace.checks)} checks)")
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    _check_output(args.rrd, "rrd")
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.planning import planner_spec, set_ompl_verbosity
 
@@ -371,9 +434,10 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     cconf = _policy_config(args)
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     # The world's stream does not depend on planning: every planner meets the same obstacle motion.
-    with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names) as rec:
+    with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names, progress=args.progress) as rec:
         results = [run_episode(sc, _planner_config(args, n), args.policy, policy_config=cconf,
                                recording=rec, recording_prefix=n) for n in names]
+        args.progress.finished = True
     for r in results:
         s = r.summary()
         if args.json:
@@ -427,9 +491,60 @@ def _cmd_presets() -> int:
     return 0
 
 
+def _stop_at_first_sigint(signum, frame) -> None:
+    """SIGINT: stop the command (KeyboardInterrupt), and ignore the ones after it, so that a second
+    Ctrl-C cannot cut the recording the interrupted run is writing while it unwinds."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
+def _interrupted_step(error: BaseException | None) -> int | None:
+    """The step the simulation had reached when ``error`` (or the one it happened in) unwound through it."""
+    simulation = sys.modules.get("ompl_checkreset.simulation")
+    while error is not None and simulation is not None:
+        tb = error.__traceback__
+        while tb is not None:
+            sim = tb.tb_frame.f_locals.get("self")
+            if isinstance(sim, simulation.Simulation):
+                return int(sim.steps)
+            tb = tb.tb_next
+        error = error.__context__
+    return None
+
+
+def _was_interrupted(error: BaseException) -> bool:
+    """Whether ``error`` happened while a KeyboardInterrupt unwound (e.g. writing the recording of a run
+    stopped half-way through a step)."""
+    seen = error.__context__
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return True
+        seen = seen.__context__
+    return False
+
+
+def _interrupted_line(args: argparse.Namespace, error: BaseException) -> str:
+    step = _interrupted_step(error)
+    parts = ["interrupted" + (f" at step {step}" if step is not None else "")]
+    progress: _Progress = args.progress
+    if progress.recording is not None:
+        complete = "recording" if progress.finished and not isinstance(error, Exception) else "partial recording"
+        parts.append(f"{complete} written to {shorten(progress.recording, QUOTE_PATH_CHARS)}")
+    if getattr(args, "trace", None) and args.command == "run":
+        parts.append("no trace written")
+    return shorten("ompl-checkreset: " + "; ".join(parts), MAX_ERROR_LINE)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``ompl-checkreset``; returns the exit code (2 for bad input)."""
+    """Entry point of ``ompl-checkreset``; returns the exit code (2 for bad input, 130 when interrupted)."""
     args = _build_parser().parse_args(argv)
+    args.progress = _Progress()
+    previous = None
+    if args.command in ("run", "replay", "compare"):
+        try:
+            previous = signal.signal(signal.SIGINT, _stop_at_first_sigint)
+        except ValueError:  # not on the main thread: signals are not ours to handle
+            previous = None
     try:
         if args.command == "run":
             return _cmd_run(args)
@@ -445,11 +560,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_policies()
         return _cmd_presets()
     except ConfigError as e:
-        print(f"ompl-checkreset: error: {e}", file=sys.stderr)
+        print(shorten(f"ompl-checkreset: error: {e}", MAX_ERROR_LINE), file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("ompl-checkreset: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        print(_interrupted_line(args, e), file=sys.stderr)
         return 130
+    except Exception as e:
+        if not _was_interrupted(e):
+            raise
+        print(_interrupted_line(args, e), file=sys.stderr)
+        return 130
+    finally:
+        # Once interrupted, later Ctrl-Cs stay ignored until the process exits (one line, no traceback).
+        if previous is not None and signal.getsignal(signal.SIGINT) is _stop_at_first_sigint:
+            signal.signal(signal.SIGINT, previous)
 
 
 if __name__ == "__main__":
