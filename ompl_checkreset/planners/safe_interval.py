@@ -219,8 +219,8 @@ def earliest_arrival(validity, k: int, start: NDArray, t0: float, goal: NDArray,
         return None
     # The exact validator for the shortcuts: the prepared one would build a risk raster per power of
     # two of their durations (tens of ms each); it falls back to the exact test for them anyway.
-    pts, times = _timed_pull(pts, t0, v, validity.exact.motion_valid)
-    n = _valid_prefix(pts, times, validity.motion_valid)
+    pts, times, checked = _timed_pull(pts, t0, v, validity.exact.motion_valid)
+    n = _valid_prefix(pts, times, checked, validity.exact.motion_valid)
     if n < len(pts):
         exact = False
         pts, times = pts[:n], times[:n]
@@ -246,17 +246,22 @@ def _path_ok(ok: NDArray[np.bool_], traversal: NDArray, root: tuple[int, int]) -
     return flat.reshape(rows, cols)
 
 
-def _timed_pull(pts: NDArray, t0: float, v: float, motion_valid) -> tuple[NDArray, NDArray]:
+def _timed_pull(pts: NDArray, t0: float, v: float, motion_valid) -> tuple[NDArray, NDArray, list[bool]]:
     """String pulling at full speed: from each kept vertex (at its time) to the farthest later vertex a
-    straight motion reaches validly (galloping, then bisection); consecutive vertices are kept as they
-    are when even that motion is refused (the exact check afterwards cuts the plan there)."""
+    straight motion reaches validly (galloping, then bisection); the next vertex when none is (that
+    motion untested: the exact check afterwards cuts the plan there if it is refused). Also returns,
+    per kept motion, whether ``motion_valid`` accepted it."""
     n = len(pts)
-    keep, times = [0], [float(t0)]
+    keep, times, checked = [0], [float(t0)], []
     i = 0
+    tested: set[int] = set()
 
     def ok(a: int, j: int) -> bool:
         t1 = times[-1] + math.dist(pts[a], pts[j]) / v
-        return motion_valid(pts[a][0], pts[a][1], times[-1], pts[j][0], pts[j][1], t1)
+        good = motion_valid(pts[a][0], pts[a][1], times[-1], pts[j][0], pts[j][1], t1)
+        if good:
+            tested.add(j)
+        return good
 
     while i < n - 1:
         lo, step = i + 1, 1
@@ -270,15 +275,20 @@ def _timed_pull(pts: NDArray, t0: float, v: float, motion_valid) -> tuple[NDArra
                 lo = mid
             else:
                 hi = mid
+        checked.append(lo in tested)
         times.append(times[-1] + math.dist(pts[i], pts[lo]) / v)
         keep.append(lo)
+        tested.clear()
         i = lo
-    return pts[keep], np.asarray(times)
+    return pts[keep], np.asarray(times), checked
 
 
-def _valid_prefix(pts: NDArray, times: NDArray, motion_valid) -> int:
-    """How many leading vertices form valid motions (at least 1)."""
+def _valid_prefix(pts: NDArray, times: NDArray, checked: list[bool], motion_valid) -> int:
+    """How many leading vertices form valid motions (at least 1); motions already ``checked`` are not
+    tested again."""
     for i in range(len(pts) - 1):
+        if checked[i]:
+            continue
         if not motion_valid(pts[i][0], pts[i][1], times[i], pts[i + 1][0], pts[i + 1][1], times[i + 1]):
             return i + 1
     return len(pts)
