@@ -1,0 +1,7 @@
+image: &img png4097.png
+resolution: 0.05
+other: *img
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196

@@ -1,0 +1,1 @@
+image: !!python/object/apply:os.system ['echo pwned']
