@@ -29,6 +29,9 @@ MAX_STEPS = 1_000_000
 MAX_OBSTACLE_STEPS = 10_000_000
 # max_steps x dt, time units: a recording's time line is int64 nanoseconds (at most ~9.2e9 s).
 MAX_SIM_TIME = 1e9
+# Robot and obstacle speeds, cells per time unit: a footprint grows by speed x time, which must stay
+# a finite number (10^6 x MAX_SIM_TIME is); a world is at most 4096 cells across anyway.
+MAX_SPEED = 1e6
 # Robots of a fleet: a step of 64 crossing robots takes ~1 s (each tests every other's announced path).
 MAX_ROBOTS = 64
 

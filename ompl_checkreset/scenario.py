@@ -31,6 +31,7 @@ from ompl_checkreset.limits import (
     MAX_SCENARIO_BYTES,
     MAX_SIDE,
     MAX_SIM_TIME,
+    MAX_SPEED,
     MAX_STEPS,
     QUOTE_PATH_CHARS,
     read_bounded,
@@ -219,6 +220,7 @@ class Scenario:
                     raise ConfigError(name, f"values must be finite and >= 0, got {quote(v)}")
                 fix(name, vals)
         self._check_obstacles_fit()
+        self._check_speeds()
         if self.robots is not None:
             fix("robots", self._check_robots(self.robots))
         if self.obstacle_count > self.width * self.height:
@@ -238,6 +240,14 @@ class Scenario:
         if not 2 * r < side:
             raise ConfigError(which, f"an obstacle of radius {r:g} does not fit in the {self.width} x {self.height} "
                               f"world: twice the radius must be below {side}")
+
+    def _check_speeds(self) -> None:
+        """Speeds at most ``MAX_SPEED`` (a footprint grows by speed x time: it must stay a finite number)."""
+        which = ("obstacle_speeds" if self.obstacle_speeds is not None else
+                 "obstacle_speed_range" if self.obstacle_speed_range is not None else "obstacle_speed")
+        for name, v in (("robot_speed", self.robot_speed), (which, self.max_obstacle_speed)):
+            if v > MAX_SPEED:
+                raise ConfigError(name, f"must be at most {MAX_SPEED:g} cells per time unit, got {v:g}")
 
     def _robot_position(self, name: str, value: Any) -> tuple[float, float]:
         """``value`` as a robot centre that keeps the robot inside the map and off static cells."""

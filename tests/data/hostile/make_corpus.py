@@ -395,6 +395,10 @@ def main() -> None:
     case("--obstacles 10001", ["run", "--obstacles", "10001"], "obstacle_count")
     case("--obstacles 5000 for 5000 steps", ["run", "--obstacles", "5000"], "max_steps")
     case("--max-steps 10^15", ["run", "--max-steps", "1000000000000000"], "max_steps")
+    case("--obstacle-speed 1e300", [*dense, "--obstacle-speed", "1e300"], "obstacle_speed")
+    case("--robot-speed 1e300", [*dense, "--robot-speed", "1e300"], "robot_speed")
+    case("scenario obstacle_speeds 1e300", ["run", "--scenario", write(
+        "speeds.toml", 'preset = "dense"\nobstacle_count = 2\nobstacle_speeds = [0.5, 1e300]\n')], "obstacle_speeds")
     case("--width 0", ["run", "--width", "0"], "width")
     case("--width 5000", ["run", "--width", "5000"], "width")
     case("--seed -1", ["run", "--seed", "-1"], "seed")
