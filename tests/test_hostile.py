@@ -28,12 +28,13 @@ REPO = Path(__file__).resolve().parent.parent
 CORPUS = REPO / "tests" / "data" / "hostile"
 CASES = json.loads((CORPUS / "cases.json").read_text())
 
-# Address space of each run. Importing rerun reserves a 1 GiB arena when it can (and less when it
-# cannot): at 1 GiB the reservation falls back and ~200 MB are left once everything is imported; at
-# 1.5 to 1.75 GiB it succeeds and then shared libraries fail to load; from 2 GiB on it works again.
+# Address space of each run (1 GiB). Importing rerun reserves a 1 GiB arena when it can and less when it
+# cannot: at 1 GiB the reservation falls back and ~200 MB are left once numpy, OMPL and rerun are all
+# imported (a refusal mostly needs none of them); at 1.5 to 1.75 GiB it succeeds and then shared
+# libraries fail to load; at 2 GiB it succeeds with ~150 MB left, at 3 GiB with ~1.1 GB.
 ADDRESS_SPACE = 2**30
-MAX_RSS = 2**30  # bytes, peak resident memory of each run
-TIME_LIMIT_S = 15.0  # each case takes 1 to 3 s alone (most of it imports); twice that when run two at a time
+MAX_RSS = 2**30  # bytes, peak resident memory of each run (measured: at most ~115 MB)
+TIME_LIMIT_S = 15.0  # measured: at most ~2 s a case, two at a time on a loaded 2-core machine
 HANG_S = 60.0  # past this the run is killed (a case that loops)
 WORKERS = 2  # cases run two at a time (the file takes half as long)
 
