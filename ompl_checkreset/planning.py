@@ -9,7 +9,7 @@ function of its inputs and that seed; callers draw a fresh seed per replan
 from the episode's stream, so a retry does not replay the same samples.
 Non-anytime planners stop at their first solution; anytime planners stop at
 an iteration count, their own by default (``PlannerSpec.iterations``: RRT* and
-its informed variants 1000, so a ``paper`` episode plans in seconds, not
+its informed variants 500, so a ``paper`` episode plans in seconds, not
 minutes). The wall-clock budget is a safety net only: when it is what
 stopped a planner, the result is flagged ``hit_time_budget``.
 
@@ -98,12 +98,12 @@ PLANNERS: dict[str, PlannerSpec] = {
         PlannerSpec("FMT", optimizing=True, note="fast marching tree over a fixed sample set"),
         PlannerSpec("BFMT", optimizing=True, note="bidirectional FMT"),
         # The RRT* family: about 0.5 ms per iteration on paper (a Python validity callback per motion), so
-        # 1000 iterations per solve, 5 to 10 s per paper episode (5000 took 30 s, and past the bench's
-        # 120 s episode timeout on a loaded machine); their paths are within 0.1 % of the straight line.
-        PlannerSpec("RRTstar", anytime=True, optimizing=True, iterations=1000, note="asymptotically optimal RRT*"),
-        PlannerSpec("InformedRRTstar", anytime=True, optimizing=True, iterations=1000,
+        # 500 iterations per solve, about 5 s per paper episode (5000 took 30 s; 1000 took 13 s, and past
+        # the bench's 120 s episode timeout on a loaded machine); paths within 0.3 % of the straight line.
+        PlannerSpec("RRTstar", anytime=True, optimizing=True, iterations=500, note="asymptotically optimal RRT*"),
+        PlannerSpec("InformedRRTstar", anytime=True, optimizing=True, iterations=500,
                     note="RRT* with informed sampling"),
-        PlannerSpec("SORRTstar", anytime=True, optimizing=True, iterations=1000, note="sorted informed RRT*"),
+        PlannerSpec("SORRTstar", anytime=True, optimizing=True, iterations=500, note="sorted informed RRT*"),
         PlannerSpec("BITstar", anytime=True, optimizing=True, note="batch informed trees"),
         PlannerSpec("PRM", anytime=True, optimizing=True, threaded=True,
                     note="probabilistic roadmap (threaded: not reproducible)"),
@@ -169,7 +169,7 @@ class PlannerConfig:
         max_iterations: termination-condition evaluations before giving up
             (non-anytime planners) or stopping (anytime planners); ``None``
             (the default): the planner's own (``PlannerSpec.iterations``:
-            5000, 1000 for RRTstar, InformedRRTstar and SORRTstar). Always an
+            5000, 500 for RRTstar, InformedRRTstar and SORRTstar). Always an
             int once constructed.
         budget_s: wall-clock safety cap per solve, seconds. Only a safety
             net (a run it stops is not reproducible; a warning is logged):
