@@ -62,6 +62,8 @@ MAX_IMAGE_BYTES = 80 * 2**20
 MAX_TRACE_BYTES = 512 * 2**20
 # Members of a trace's zip archive (a trace has 21).
 MAX_TRACE_MEMBERS = 64
+# Characters of a trace's footprint name (disc, square or risk).
+MAX_TRACE_STRING = 16
 # Vertices of all the plans of a trace (a replan every step of MAX_STEPS, ~10 vertices each).
 MAX_PLAN_POINTS = 10 * MAX_STEPS
 # Magnitude of any number in a trace: far beyond a world (MAX_SIDE cells) or an episode (MAX_SIM_TIME),

@@ -23,6 +23,7 @@ from ompl_checkreset.limits import (
     MAX_STEPS,
     MAX_TRACE_BYTES,
     MAX_TRACE_MEMBERS,
+    MAX_TRACE_STRING,
     MAX_TRACE_VALUE,
     QUOTE_PATH_CHARS,
 )
@@ -145,7 +146,6 @@ _LAYOUT: dict[str, tuple[str, tuple[str | int, ...]]] = {
 }
 _OPTIONAL = ("risk_eps",)  # traces written before it existed load with nan
 _KINDS = {"float": "fiu", "int": "iu", "bool": "b", "str": "U"}
-_MAX_FOOTPRINT_CHARS = 16
 # Most a size may be (T1 and N also by their product, below).
 _MOST = {"T1": MAX_STEPS + 1, "N": MAX_OBSTACLES, "H": MAX_SIDE, "W": MAX_SIDE, "M": MAX_PLAN_POINTS,
          "K": MAX_STEPS + 1, "P": MAX_STEPS + 1}
@@ -237,7 +237,7 @@ def _check_layout(name: str, shape: tuple[int, ...], dtype: np.dtype, sizes: dic
     if dtype.kind not in _KINDS[kind] and not (kind == "int" and dtype.kind == "f" and 0 in shape):
         want = {"float": "numbers", "int": "integers", "bool": "booleans", "str": "a string"}[kind]
         raise _ArrayError(name, f"must hold {want}, got dtype {dtype}")
-    if kind == "str" and dtype.itemsize > 4 * _MAX_FOOTPRINT_CHARS:
+    if kind == "str" and dtype.itemsize > 4 * MAX_TRACE_STRING:
         raise _ArrayError(name, f"must be a short string, got one of {dtype.itemsize // 4} characters")
     shown = _fill(spec, {"T1": "T+1", "P1": "P+1"})
     if len(shape) != len(spec):
