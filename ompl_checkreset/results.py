@@ -184,6 +184,9 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
     """A robot's (possibly partial) trace from what the simulation logged: its position and the obstacles at
     each instant, its last sightings per step, its sensor's checks and its adopted plans."""
     dt = scenario.dt
+    # A run cut short between the two appends of one instant has one more robot row than obstacle rows.
+    rows = min(len(robots), len(obstacles))
+    robots, obstacles = robots[:rows], obstacles[:rows]
     robots_arr = np.asarray(robots)
     n = len(world.positions)
     offsets = np.concatenate([[0], np.cumsum([len(p[1]) for p in plans])]).astype(np.int64)
