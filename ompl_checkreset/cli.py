@@ -20,6 +20,19 @@ from ompl_checkreset.errors import ConfigError, quote, shorten
 from ompl_checkreset.limits import MAX_ERROR_LINE, QUOTE_PATH_CHARS
 from ompl_checkreset.scenario import FOOTPRINTS, MOTIONS, PRESETS, Scenario, build_scenario
 
+_DESCRIPTION = """\
+Check-and-reset motion planning among moving obstacles, on OMPL.
+
+A robot crosses a grid world while obstacles move. It knows each obstacle
+only from its last check, as a footprint that grows with time; it follows an
+OMPL plan, and stops to check and replan before a footprint could reach it.
+
+  ompl-checkreset run                       the default scenario
+  ompl-checkreset run --preset paper --rrd paper.rrd   a recording for the Rerun viewer
+  ompl-checkreset presets (also: planners, policies)   what there is to choose from
+
+Each command has its own --help. Docs: docs/index.md in the source tree."""
+
 
 def _policy_names() -> str:
     from ompl_checkreset.policies import POLICIES
@@ -116,7 +129,11 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
 def _build_parser() -> argparse.ArgumentParser:
     """The parser; builds without importing OMPL (``--planner`` and ``--planners`` default to ``None``,
     read as the default planner by the commands)."""
-    p = _Parser(prog="ompl-checkreset", description=__doc__)
+    from ompl_checkreset import __version__
+
+    p = _Parser(prog="ompl-checkreset", description=_DESCRIPTION,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     run = sub.add_parser("run", help="run one episode and print its summary")
@@ -356,6 +373,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                             ("no_baseline", args.no_baseline)):
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
+    _refuse_unused_planner(args)
     pconf = _planner_config(args, _default_planner() if args.planner is None else args.planner)
     cconf = _policy_config(args)
     if fleet:
@@ -370,6 +388,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _save_trace(result.trace, args.trace)
     _emit(result.summary(), args.json, _print_human)
     return 0
+
+
+def _refuse_unused_planner(args: argparse.Namespace) -> None:
+    """A policy that never calls OMPL (the distance-propagation baseline) with --planner is a mistake."""
+    from ompl_checkreset.policies import PLANNERLESS
+
+    if args.policy in PLANNERLESS and args.planner is not None:
+        raise ConfigError("planner", f"the {args.policy} policy plans without OMPL; leave out --planner")
 
 
 @dataclass
@@ -456,8 +482,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         rows = sweep(planners, args.policies, args.scenarios, args.seeds, out=args.out, jobs=args.jobs,
                      dask=args.dask, timeout_s=args.timeout, progress=not args.quiet)
     except KeyboardInterrupt:
-        print(f"ompl-checkreset: interrupted; finished episodes are in {os.path.join(args.out, 'results.csv')}, "
-              "run the same command to resume", file=sys.stderr)
+        done = os.path.join(args.out, "results.csv")
+        if os.path.exists(done):
+            print(f"ompl-checkreset: interrupted; finished episodes are in {done}, "
+                  "run the same command to resume", file=sys.stderr)
+        else:
+            print("ompl-checkreset: interrupted before any episode finished; nothing was written", file=sys.stderr)
         return 130
     bad = sum(r["status"] != "ok" for r in rows)
     with open(os.path.join(args.out, "summary.md")) as f:
@@ -562,6 +592,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as e:
         print(shorten(f"ompl-checkreset: error: {e}", MAX_ERROR_LINE), file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # The reader went away (`ompl-checkreset planners | head -1`): stop quietly, as command-line tools do.
+        # Python flushes stdout at exit; point it at /dev/null so that flush cannot raise again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except KeyboardInterrupt as e:
         print(_interrupted_line(args, e), file=sys.stderr)
         return 130

@@ -90,5 +90,9 @@ def run_episode(
 
     observers = [Recorder(recording, prefix=recording_prefix, label=f"{pconf.planner} seed {scenario.seed}")] \
         if recording is not None else []
-    sim = Simulation(scenario, factory, observers=observers, planner_name=pconf.planner, policy_name=policy)
+    from ompl_checkreset.policies import REGISTRY
+
+    # A policy that never calls OMPL reports planner "none" (as a sweep's rows do).
+    planner_name = pconf.planner if REGISTRY[policy].uses_planner else "none"
+    sim = Simulation(scenario, factory, observers=observers, planner_name=planner_name, policy_name=policy)
     return sim.run().result(0)
