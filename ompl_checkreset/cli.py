@@ -164,7 +164,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--planners",
                        help="comma-separated planner names, or 'all' (default: {default_planner})")
     bench.add_argument("--policies", default="check-and-reset", help="comma-separated policy names")
-    bench.add_argument("--scenarios", default="paper", help="comma-separated presets, .toml scenario files or map files (default: paper)")
+    bench.add_argument("--scenarios", default="paper",
+                       help="comma-separated presets, .toml scenario files or map files (default: paper)")
     bench.add_argument("--seeds", default="0:20", help="A:B (A to B-1), or a comma-separated list (default: 0:20)")
     bench.add_argument("--out", default="bench-results", metavar="DIR",
                        help="results folder; finished rows there are skipped (default: bench-results)")
