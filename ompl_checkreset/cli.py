@@ -383,12 +383,22 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _check_output(args.trace, "trace")
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     with quiet_stdout, _recording(args.rrd, f"{sc.name}-{sc.seed}", progress=args.progress) as rec:
-        result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec)
+        result = run_episode(sc, pconf, args.policy, policy_config=cconf, recording=rec,
+                             observers=_progress_bar(args, f"{sc.name} seed {sc.seed}"))
         args.progress.finished = True
     if args.trace:
         _save_trace(result.trace, args.trace)
     _emit(result.summary(), args.json, _print_human)
     return 0
+
+
+def _progress_bar(args: argparse.Namespace, label: str) -> list:
+    """A progress bar of steps on stderr when it is a terminal (never with --json)."""
+    if getattr(args, "json", False) or not sys.stderr.isatty():
+        return []
+    from ompl_checkreset.simulation import Progress
+
+    return [Progress(label)]
 
 
 def _refuse_unused_planner(args: argparse.Namespace) -> None:

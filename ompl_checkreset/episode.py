@@ -9,6 +9,7 @@ and records the episode when asked.
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from ompl_checkreset.planning import PlannerConfig, planner_spec
 from ompl_checkreset.policies import make_policy, policy_config_for
 from ompl_checkreset.results import EpisodeResult, Outcome, episode_result
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.simulation import Recorder, Simulation, seen_steps
+from ompl_checkreset.simulation import Observer, Recorder, Simulation, seen_steps
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -60,6 +61,7 @@ def run_episode(
     recording: rr.RecordingStream | None = None,
     recording_prefix: str = "",
     refuse_known_crashes: bool = True,
+    observers: Sequence[Observer] = (),
 ) -> EpisodeResult:
     """Run one episode; a pure function of ``scenario`` (its seed included) and the configs.
 
@@ -75,6 +77,7 @@ def run_episode(
         refuse_known_crashes: raise :class:`ConfigError` for a planner the
             registry marks as crashing (the benchmark's isolated workers turn
             this off and record the crash).
+        observers: more :class:`~ompl_checkreset.simulation.Observer` s (e.g. ``simulation.Progress``).
 
     Returns:
         the metrics, with ``.trace`` holding the arrays per step.
@@ -88,8 +91,9 @@ def run_episode(
     def factory(_i: int, sc: Scenario, rng: np.random.Generator) -> Any:
         return make_policy(policy, sc, pconf, rng, config)
 
-    observers = [Recorder(recording, prefix=recording_prefix, label=f"{pconf.planner} seed {scenario.seed}")] \
-        if recording is not None else []
+    observers = [*observers]
+    if recording is not None:
+        observers.append(Recorder(recording, prefix=recording_prefix, label=f"{pconf.planner} seed {scenario.seed}"))
     from ompl_checkreset.policies import REGISTRY
 
     # A policy that never calls OMPL reports planner "none" (as a sweep's rows do).

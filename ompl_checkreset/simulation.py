@@ -20,6 +20,7 @@ in a fleet draws alike.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -57,7 +58,8 @@ class FleetPolicy(Policy, Protocol):
 
 
 class Observer(Protocol):
-    """Told when a run ends, normally or by an exception (``error``); e.g. a recorder."""
+    """Told when a run ends, normally or by an exception (``error``); e.g. a recorder. An observer may also
+    have ``on_step(sim)``, called by :meth:`Simulation.run` after every step (e.g. a progress bar)."""
 
     def on_end(self, sim: Simulation, error: BaseException | None) -> None: ...
 
@@ -263,10 +265,13 @@ class Simulation:
     def run(self, seed: int | None = None) -> Simulation:
         """``reset`` then ``step`` until done; observers are told at the end, also when it raises."""
         error: BaseException | None = None
+        stepped = [o.on_step for o in self.observers if hasattr(o, "on_step")]
         try:
             self.reset(seed)
             while not self.done:
                 self._advance()
+                for on_step in stepped:
+                    on_step(self)
         except BaseException as e:
             error = e
             raise
@@ -331,6 +336,26 @@ class Simulation:
             still = r.done or times[-1] <= t + dt + 1e-9
             out.append(PeerPath(knots, times, self.scenario.robot_radius, yield_to=b < a or still))
         return out
+
+
+class Progress:
+    """An observer drawing a progress bar of steps on stderr (tqdm), for a terminal."""
+
+    def __init__(self, label: str = ""):
+        self.label = label
+        self._bar = None
+
+    def on_step(self, sim: Simulation) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=sim.scenario.max_steps, desc=self.label or None, unit="step", file=sys.stderr,
+                             leave=False)
+        self._bar.update(sim.steps - self._bar.n)
+
+    def on_end(self, sim: Simulation, error: BaseException | None) -> None:
+        if self._bar is not None:
+            self._bar.close()
 
 
 class Recorder:
