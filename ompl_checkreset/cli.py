@@ -473,7 +473,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     # The world's stream does not depend on planning: every planner meets the same obstacle motion.
     with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names, progress=args.progress) as rec:
         results = [run_episode(sc, _planner_config(args, n), args.policy, policy_config=cconf,
-                               recording=rec, recording_prefix=n) for n in names]
+                               recording=rec, recording_prefix=n, observers=_progress_bar(args, n))
+                   for n in names]
         args.progress.finished = True
     for r in results:
         s = r.summary()
