@@ -172,7 +172,8 @@ def interrupted_run(tmp: Path, after_s: float, argv: list[str] | None = None) ->
     the recording was opened (on a loaded machine the imports alone can take 2 s), then a second one 0.1 s
     later (a second Ctrl-C while the recording is written must not matter)."""
     rrd = tmp / "x.rrd"
-    argv = argv or ["run", "--preset", "maze", "--seed", "5", "--rrd", str(rrd)]
+    # A 241 x 241 maze: its episode lasts far longer than the few seconds before the signal on any machine.
+    argv = argv or ["run", "--preset", "maze", "--width", "241", "--height", "241", "--seed", "5", "--rrd", str(rrd)]
     out_path, err_path = tmp / ".stdout", tmp / ".stderr"
     with out_path.open("wb") as out, err_path.open("wb") as err:
         t0 = time.monotonic()
@@ -200,8 +201,7 @@ def interrupted_run(tmp: Path, after_s: float, argv: list[str] | None = None) ->
 def test_ctrl_c_during_a_recorded_run(after_s, tmp_path):
     run, rrd = interrupted_run(tmp_path, after_s)
     lines = run.stderr.splitlines()
-    if run.code == 0:
-        pytest.skip(f"the episode ended before the signal ({after_s} s)")  # a much faster machine
+    assert run.code != 0, f"the episode ended before the signal ({after_s} s): make it longer"
     assert run.code == 130, run.stderr[-2000:]
     assert len(lines) == 1 and "Traceback" not in run.stderr, run.stderr[-2000:]
     assert lines[0].startswith("ompl-checkreset: interrupted"), lines[0]
