@@ -9,12 +9,13 @@ vertex it can, so the path may be shorter than the octile optimum (it is
 never longer).
 
 The search is python-tcod's ``tcod.path.Pathfinder`` (libtcod's A*, C) over a
-``CustomGraph`` built per solve: the cost array is the free mask, the
-diagonal edges carry the corner-cutting condition. It was measured against
+``CustomGraph``: the cost array is the free mask, the diagonal edges carry
+the corner-cutting condition. It was measured against
 ``scipy.sparse.csgraph.dijkstra`` (a cached static graph, edges masked per
 replan) and ``skimage.graph.MCP_Geometric`` (Dijkstra, no heuristic) on the
-replans of ``paper`` episodes: 1.2 to 1.9 s and 0.9 to 1.0 s per search on
-the 1000 x 1000 raster, against 20 to 50 ms for tcod (docs/planners.md).
+replans of two ``paper`` episodes (1000 x 1000 rasters): per search p50
+2.6 s and 3.3 s against 21 ms for tcod, on a loaded machine
+(``benchmarks/planners_python.py --candidates``, docs/planners.md).
 
 Exact lengths with integer weights: tcod's costs are int32, so moves weigh
 ``Q`` (straight) and ``P`` (diagonal) with ``P / Q`` a continued-fraction
@@ -23,7 +24,7 @@ counts ``a + b sqrt 2`` and ``a' + b' sqrt 2`` then compare as their weights
 do for paths of fewer than about ``1 / sqrt(6 |sqrt 2 - P / Q|)`` moves (9 500
 for 19601 / 13860).
 
-Speed (about 1 ms of search on a 1000 x 1000 raster, docs/planners.md): the
+Speed (a few ms per solve on a 1000 x 1000 raster, docs/planners.md): the
 tcod graph and pathfinder are kept between solves on rasters of one shape
 (allocating them costs 10 to 20 ms at that size), and A* breaks ties toward
 the goal (the heuristic weighs one unit more per move): among the many equally
