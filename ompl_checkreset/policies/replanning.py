@@ -35,7 +35,27 @@ def _seed(rng: np.random.Generator) -> int:
     return int(rng.integers(1, 2**31 - 1))
 
 
-class XYReplanner:
+class _RasterPlanning:
+    """What both OMPL replanners share: the scenario, the planner, the seed stream, the counters, the robot
+    centre's bounds and the static part of the planning raster."""
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 cells_per_unit: int, static: NDArray[np.bool_] | None = None):
+        self.scenario = scenario
+        self.planner = planner
+        self.cells_per_unit = cells_per_unit
+        self._rng = rng
+        self._stats = stats
+        r = scenario.robot_radius
+        self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
+        # Margin of half a motion-checking step: sampled motions cannot cut
+        # a corner of a blocked cell between samples (docs/concepts.md).
+        self.static = static if static is not None else static_raster(scenario.blocked, r, cells_per_unit,
+                                                                      0.5 * planner.resolution)
+        self._goal = np.asarray(scenario.goal, dtype=float)
+
+
+class XYReplanner(_RasterPlanning):
     """OMPL in (x, y) against a raster of the map and the fresh footprints, timed at full speed.
 
     With ``horizon > 0`` it first tries the footprints inflated to the
@@ -46,18 +66,8 @@ class XYReplanner:
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
                  *, cells_per_unit: int = 2, horizon: float = 0.0):
-        self.scenario = scenario
-        self.planner = planner
-        self.cells_per_unit = cells_per_unit
+        super().__init__(scenario, planner, rng, stats, cells_per_unit)
         self.horizon = horizon
-        self._rng = rng
-        self._stats = stats
-        r = scenario.robot_radius
-        self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
-        # Margin of half a motion-checking step: sampled motions cannot cut
-        # a corner of a blocked cell between samples (docs/concepts.md).
-        self.static = static_raster(scenario.blocked, r, cells_per_unit, 0.5 * planner.resolution)
-        self._goal = np.asarray(scenario.goal, dtype=float)
 
     def _segment_ok(self, a: NDArray, b: NDArray) -> bool:
         return not segments_hit_static(a, b, self.scenario.robot_radius, self.scenario.blocked)[0]
@@ -102,7 +112,7 @@ class XYReplanner:
         return None
 
 
-class SpaceTimeReplanner:
+class SpaceTimeReplanner(_RasterPlanning):
     """OMPL in (x, y, t) around the footprints as they will be (``planning_spacetime``).
 
     A plan may end short of the goal (``partial``); one that makes less
@@ -115,18 +125,13 @@ class SpaceTimeReplanner:
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
                  *, cells_per_unit: int = 2, horizon: float = 100.0, variable_speed: bool = False,
                  fallback: Replanner | None = None):
-        self.scenario = scenario
-        self.planner = planner
-        self.cells_per_unit = cells_per_unit
+        # The same static raster as an (x, y) fallback's: computed once for both.
+        shared = getattr(fallback, "static", None) if getattr(fallback, "cells_per_unit", None) == cells_per_unit \
+            and getattr(fallback, "planner", None) == planner else None
+        super().__init__(scenario, planner, rng, stats, cells_per_unit, static=shared)
         self.horizon = horizon
         self.variable_speed = variable_speed
         self.fallback = fallback
-        self._rng = rng
-        self._stats = stats
-        r = scenario.robot_radius
-        self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
-        self.static = static_raster(scenario.blocked, r, cells_per_unit, 0.5 * planner.resolution)
-        self._goal = np.asarray(scenario.goal, dtype=float)
 
     def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
              marker: Marker | None = None) -> Plan | None:
