@@ -40,10 +40,10 @@ def _policy_names() -> str:
     return ", ".join(POLICIES)
 
 
-def _default_planner() -> str:
-    from ompl_checkreset.planning import DEFAULT_PLANNER
+def _default_planner(planning: str | None = None) -> str:
+    from ompl_checkreset.planning import default_planner
 
-    return DEFAULT_PLANNER
+    return default_planner(planning or "xy")
 
 
 # Placeholders of help texts, filled in only when that help is shown: the registries
@@ -138,7 +138,8 @@ def _build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one episode and print its summary")
     _add_scenario_args(run)
-    run.add_argument("--planner", help="OMPL planner (see `planners`)")
+    run.add_argument("--planner", help="OMPL planner (see `planners`; default: {default_planner}, "
+                     "SafeInterval with --planning space-time)")
     run.add_argument("--trace", metavar="FILE", help="write the trace as .npz")
     run.add_argument("--rrd", metavar="FILE", help="write a Rerun recording (open with `rerun FILE`)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
@@ -375,7 +376,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
     _refuse_unused_planner(args)
-    pconf = _planner_config(args, _default_planner() if args.planner is None else args.planner)
+    pconf = _planner_config(args, _default_planner(args.planning) if args.planner is None else args.planner)
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)
@@ -510,10 +511,12 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_planners() -> int:
-    from ompl_checkreset.planning import DEFAULT_PLANNER, PLANNERS
+    from ompl_checkreset.planning import DEFAULT_PLANNER, DEFAULT_SPACE_TIME_PLANNER, PLANNERS
 
     for spec in PLANNERS.values():
-        flags = [f for f, on in (("default", spec.name == DEFAULT_PLANNER), ("anytime", spec.anytime),
+        flags = [f for f, on in (("default", spec.name == DEFAULT_PLANNER),
+                                 ("space-time default", spec.name == DEFAULT_SPACE_TIME_PLANNER),
+                                 ("anytime", spec.anytime),
                                  ("threaded", spec.threaded), ("KNOWN TO CRASH", spec.crashes)) if on]
         print(f"{spec.name:16s} {spec.note}" + (f"  [{', '.join(flags)}]" if flags else ""))
     return 0

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.planning import PlannerConfig, planner_spec
+from ompl_checkreset.planning import PlannerConfig, default_planner, planner_spec
 from ompl_checkreset.policies import make_policy, policy_config_for
 from ompl_checkreset.results import EpisodeResult, Outcome, episode_result
 from ompl_checkreset.scenario import Scenario
@@ -33,9 +33,13 @@ __all__ = ["EpisodeResult", "Outcome", "check_reachable", "episode_result", "mak
            "run_episode", "seen_steps"]
 
 
-def planner_config(planner: str | PlannerConfig, refuse_known_crashes: bool = True) -> PlannerConfig:
-    """The bridge's config for a registry name or a config; :class:`ConfigError` for a planner known to crash
-    (unless ``refuse_known_crashes`` is off: the benchmark's isolated workers record the crash)."""
+def planner_config(planner: str | PlannerConfig | None, refuse_known_crashes: bool = True,
+                   planning: str = "xy") -> PlannerConfig:
+    """The bridge's config for a registry name, a config, or ``None`` (the default planner of ``planning``);
+    :class:`ConfigError` for a planner known to crash (unless ``refuse_known_crashes`` is off: the
+    benchmark's isolated workers record the crash)."""
+    if planner is None:
+        planner = default_planner(planning)
     pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
     if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
@@ -54,7 +58,7 @@ def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig) -> No
 
 def run_episode(
     scenario: Scenario,
-    planner: str | PlannerConfig = "RRTConnect",
+    planner: str | PlannerConfig | None = None,
     policy: str = "check-and-reset",
     *,
     policy_config: CheckResetConfig | DistancePropagationConfig | None = None,
@@ -67,7 +71,9 @@ def run_episode(
 
     Args:
         scenario: the world and its seed.
-        planner: registry name or a full :class:`PlannerConfig`.
+        planner: registry name, a full :class:`PlannerConfig`, or ``None``: the
+            default planner of the policy's planning mode (GridSearch in
+            ``"xy"``, SafeInterval in ``"space-time"``; :func:`~ompl_checkreset.planning.default_planner`).
         policy: policy name (see :data:`ompl_checkreset.policies.POLICIES`).
         policy_config: the policy's knobs: a ``CheckResetConfig`` (check-and-reset,
             plan-once, replan-every-step) or a ``DistancePropagationConfig``.
@@ -82,9 +88,9 @@ def run_episode(
     Returns:
         the metrics, with ``.trace`` holding the arrays per step.
     """
-    pconf = planner_config(planner, refuse_known_crashes)
-    check_reachable(scenario, scenario.start, scenario.goal, pconf)
     config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
+    pconf = planner_config(planner, refuse_known_crashes, getattr(config, "planning", "xy"))
+    check_reachable(scenario, scenario.start, scenario.goal, pconf)
     for w in scenario.warnings():
         log.warning(w)
 

@@ -98,12 +98,11 @@ def fleet_of(scenario: Scenario, robots: int | None = None) -> tuple[Pair, ...]:
 
 
 def _configs(planner, policy_config, refuse_known_crashes: bool) -> tuple[PlannerConfig, CheckResetConfig]:
-    pconf = planner_config(planner, refuse_known_crashes)
     config = policy_config if policy_config is not None else CheckResetConfig()
     if not isinstance(config, CheckResetConfig):
         raise ConfigError("policy_config", f"a fleet runs check-and-reset, which takes a CheckResetConfig, "
                           f"got {type(config).__name__}")
-    return pconf, config
+    return planner_config(planner, refuse_known_crashes, config.planning), config
 
 
 def _check_inputs(scenario: Scenario, pairs: Sequence[Pair], pconf: PlannerConfig) -> None:
@@ -128,7 +127,7 @@ def _simulation(scenario: Scenario, pconf: PlannerConfig, config: CheckResetConf
 
 def run_fleet(
     scenario: Scenario,
-    planner: str | PlannerConfig = "RRTConnect",
+    planner: str | PlannerConfig | None = None,
     *,
     robots: int | None = None,
     share: bool = True,
@@ -141,7 +140,8 @@ def run_fleet(
 
     Args:
         scenario: the world; its ``robots`` list, if any, is the fleet.
-        planner: registry name or a full :class:`PlannerConfig` (every robot's).
+        planner: registry name or a full :class:`PlannerConfig` (every robot's);
+            ``None``: the default planner of the planning mode, as in ``run_episode``.
         robots: without a ``robots`` list in the scenario: how many robots,
             laid out by :func:`crossing_layout` (robot 0 keeps the
             scenario's start and goal).
@@ -163,7 +163,7 @@ def run_fleet(
     return sim.run().fleet_result()
 
 
-def with_sharing_baseline(result: FleetResult, scenario: Scenario, planner: str | PlannerConfig = "RRTConnect",
+def with_sharing_baseline(result: FleetResult, scenario: Scenario, planner: str | PlannerConfig | None = None,
                           *, policy_config: CheckResetConfig | None = None) -> FleetResult:
     """``result`` with ``checks_without_sharing`` measured: the same fleet and seed, sharing off."""
     unshared = run_fleet(scenario, planner, robots=len(result.robots), share=False, policy_config=policy_config)
@@ -172,7 +172,7 @@ def with_sharing_baseline(result: FleetResult, scenario: Scenario, planner: str 
 
 def run_alone(
     scenario: Scenario,
-    planner: str | PlannerConfig = "RRTConnect",
+    planner: str | PlannerConfig | None = None,
     *,
     robots: int | None = None,
     policy_config: CheckResetConfig | None = None,

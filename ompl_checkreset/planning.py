@@ -90,7 +90,7 @@ class PlannerSpec:
 PLANNERS: dict[str, PlannerSpec] = {
     s.name: s
     for s in (
-        PlannerSpec("RRTConnect", note="bidirectional RRT; the default, fast first solutions"),
+        PlannerSpec("RRTConnect", note="bidirectional RRT; fast first solutions"),
         PlannerSpec("RRT", note="single-tree RRT"),
         PlannerSpec("KPIECE1", note="projection-based exploration; long paths before simplification"),
         PlannerSpec("BKPIECE1", note="bidirectional KPIECE"),
@@ -126,7 +126,16 @@ PLANNERS: dict[str, PlannerSpec] = {
     )
 }
 
-DEFAULT_PLANNER = "RRTConnect"
+# The defaults, chosen from the side-by-side table in docs/planners.md ("Which default"): in (x, y)
+# GridSearch is as safe as RRTConnect, as short as the optimal planners and arrives sooner on `dense`;
+# in space-time SafeInterval checks less and replans faster than the sampling planners.
+DEFAULT_PLANNER = "GridSearch"
+DEFAULT_SPACE_TIME_PLANNER = "SafeInterval"
+
+
+def default_planner(planning: str = "xy") -> str:
+    """The registry's default planner for a check-and-reset planning mode (``"xy"`` or ``"space-time"``)."""
+    return DEFAULT_SPACE_TIME_PLANNER if planning == "space-time" else DEFAULT_PLANNER
 
 # name -> the OMPL PathSimplifier calls it makes, in order.
 SIMPLIFIERS: dict[str, tuple[str, ...]] = {

@@ -18,7 +18,7 @@ are built with the problem and the prepared validator at hand; one with
 only an (x, y) factory (GridSearch, VoronoiRoadmap) makes no space-time plan
 (a warning once), so the loop's (x, y) fallback plans instead.
 
-Same determinism as ``planning.py``: ``ou.RNG.setSeed`` before any OMPL
+Same determinism as ``planning.py``: ``seed_ompl`` (``ou.RNG.setSeed``) before any OMPL
 object, iteration-count termination, the wall clock only as a safety net.
 
 ``PlannerConfig.objective`` is not applied here (space-time plans minimise
@@ -36,9 +36,8 @@ import numpy as np
 from numpy.typing import NDArray
 from ompl import base as ob
 from ompl import geometric as og
-from ompl import util as ou
 
-from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec
+from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
 from validity.spacetime import TimedValidity
 
 log = logging.getLogger(__name__)
@@ -118,7 +117,7 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
     if not v.state_valid(start[0], start[1], t0):
         return TimedPlan(PlanStatus.INVALID_START, empty.path, empty.times, time.perf_counter() - t_begin)
 
-    ou.RNG.setSeed(int(seed))
+    seed_ompl(seed)
     xy = ob.RealVectorStateSpace(2)
     bounds = ob.RealVectorBounds(2)
     # Sample only where the robot can be within the horizon: far denser than the whole map.

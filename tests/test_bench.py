@@ -63,7 +63,7 @@ def test_segfaulting_planner_costs_only_its_own_rows(tmp_path):
         assert r["status"] == "ok", r["error"]
         assert r["reached_goal"] and r["collisions"] == 0 and r["checks"] > 0
         # The isolated run is the same episode as an in-process run.
-        direct = ocr.run_episode(ocr.preset("paper", seed=r["seed"])).summary()
+        direct = ocr.run_episode(ocr.preset("paper", seed=r["seed"]), "RRTConnect").summary()
         assert r["checks"] == direct["checks"] and r["path_length"] == direct["path_length"]
     on_disk = ResultsFile(tmp_path / "results.csv").read()
     assert sorted(map(key_of, on_disk)) == sorted(map(key_of, rows))
@@ -253,7 +253,7 @@ def test_sweep_takes_scenario_objects():
     sc = ocr.preset("dense", name="tiny-dense", width=40, height=40, goal=(39.5, 39.5), obstacle_count=10)
     rows = sweep("RRTConnect", scenarios=[sc], seeds="0:2")
     assert [(r["scenario"], r["status"]) for r in rows] == [("tiny-dense", "ok")] * 2
-    direct = ocr.run_episode(sc.replace(seed=1)).summary()
+    direct = ocr.run_episode(sc.replace(seed=1), "RRTConnect").summary()
     assert rows[1]["checks"] == direct["checks"] and rows[1]["path_length"] == direct["path_length"]
     with pytest.raises(ConfigError, match="two scenarios"):
         sweep("RRTConnect", scenarios=[sc, sc], seeds="0:1")

@@ -61,7 +61,7 @@ def check_json_summary(stdout: str, expected: dict) -> dict:
     assert set(data) >= REQUIRED_KEYS
     assert set(data) == ALL_KEYS
     assert data["seed"] == 3
-    assert data["planner"] == "RRTConnect"
+    assert data["planner"] == "GridSearch"  # the default
     assert data["policy"] == "check-and-reset"
     assert data["scenario"] == "dense"
     assert data["reached_goal"] is True and data["outcome"] == "reached"
@@ -250,7 +250,8 @@ def test_planners_listing(capsys):
     assert code == 0 and err == ""
     lines = {line.split()[0]: line for line in out.splitlines() if line.strip()}
     assert "RRTConnect" in lines
-    assert "default" in lines["RRTConnect"]
+    assert "[default" in lines["GridSearch"] and "default" not in lines["RRTConnect"]
+    assert "space-time default" in lines["SafeInterval"]
     assert "KNOWN TO CRASH" not in lines["RRTConnect"]
     assert "AORRTC" in lines
     assert "KNOWN TO CRASH" in lines["AORRTC"]

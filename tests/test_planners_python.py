@@ -394,3 +394,41 @@ def test_grid_search_reuses_its_searcher_between_solves():
     first = next(iter(gs._searches.values()))
     grid_path(b, (2, 2), (41, 61))
     assert next(iter(gs._searches.values())) is first
+
+
+def _walls_world(seed: int):
+    """60 x 60 with interior walls and the goal in the far corner, on the state space's bound."""
+    walls = np.zeros((60, 60), dtype=bool)
+    walls[20, 0:45] = True
+    walls[40, 15:60] = True
+    return ocr.preset("dense").replace(name="walls", width=60, height=60, start=(0.5, 0.5), goal=(59.5, 59.5),
+                                       static_map=walls, obstacle_count=20, seed=seed)
+
+
+@pytest.mark.parametrize(("name", "planning"), [("GridSearch", "xy"), ("VoronoiRoadmap", "xy"),
+                                                ("SafeInterval", "space-time")])
+def test_plans_stay_inside_the_state_space_and_off_the_walls(name, planning):
+    # A raster covering the whole world let GridSearch's and VoronoiRoadmap's segments take the robot's
+    # disc past the world's edge (a goal on the bound, x = 59.75 for radius 0.5 in a 60-wide world).
+    from independent_audit import plan_static_overlaps
+
+    sc = _walls_world(3)
+    res = ocr.run_episode(sc, name, policy_config=CheckResetConfig(planning=planning))
+    tr = res.trace
+    assert res.outcome.name == "REACHED" and res.collisions == 0
+    r = tr.robot_radius
+    for i in range(len(tr.plan_steps)):
+        verts, _ = tr.plan(i)
+        assert verts.min() >= r - 1e-9 and verts.max() <= 60 - r + 1e-9, (i, verts)
+        assert plan_static_overlaps(verts, r, tr.static_map, spacing=0.05) == [], i
+
+
+def test_safe_interval_heads_around_walls_not_into_the_pocket_nearest_the_goal():
+    # Beyond its horizon SafeInterval plans toward the reached cell nearest the goal: in a straight
+    # line that was the dead end below a wall (500 to 2000 steps on this world); around the walls it
+    # arrives about as soon as an (x, y) plan.
+    sc = _walls_world(4)
+    st = ocr.run_episode(sc, "SafeInterval", policy_config=CheckResetConfig(planning="space-time"))
+    xy = ocr.run_episode(sc, "GridSearch")
+    assert st.outcome.name == "REACHED" and xy.outcome.name == "REACHED"
+    assert st.steps <= 1.5 * xy.steps, (st.steps, xy.steps)

@@ -83,12 +83,12 @@ def _episode(preset: str, policy: str = "check-and-reset", planner: str = "RRTCo
 
 
 def _fleet(preset: str, robots: int, share: bool = True, config: dict | None = None, comm_range: float = np.inf,
-           **scenario) -> Callable[[], str]:
+           planner: str = "RRTConnect", **scenario) -> Callable[[], str]:
     def run() -> str:
         import ompl_checkreset as ocr
 
         sc = ocr.preset(preset, **scenario)
-        res = ocr.run_fleet(sc, "RRTConnect", robots=robots, share=share, comm_range=comm_range,
+        res = ocr.run_fleet(sc, planner, robots=robots, share=share, comm_range=comm_range,
                             policy_config=ocr.CheckResetConfig(**(config or {})))
         return fleet_digest(res)
     return run
@@ -138,6 +138,19 @@ def corpus() -> dict[str, Callable[[], str]]:
         c[f"dense-fleet4-sensor-{s}"] = _fleet("dense", 4, seed=s, sensor_range=20.0, comm_range=60.0,
                                                max_steps=200)
         c[f"maze-fleet2-{s}"] = _fleet("maze", 2, seed=s, map_seed=s, max_steps=200, **small_maze)
+    # The default planners (GridSearch in (x, y), SafeInterval in space-time); the entries above name
+    # RRTConnect and RRT, the OMPL planners they were recorded with.
+    for s in (0, 1):
+        c[f"default-grid-{s}"] = _episode("default", planner="GridSearch", seed=s, max_steps=400)
+        c[f"dense-grid-{s}"] = _episode("dense", planner="GridSearch", seed=s, max_steps=300)
+        c[f"paper-safe-interval-{s}"] = _episode("paper", planner="SafeInterval", seed=s, max_steps=150,
+                                                 config=dict(planning="space-time"))
+    c["maze-grid-0"] = _episode("maze", planner="GridSearch", seed=0, map_seed=0, max_steps=300, **small_maze)
+    c["dense-risk-safe-interval-0"] = _episode("dense", planner="SafeInterval", seed=0, max_steps=120,
+                                               footprint="risk", config=dict(planning="space-time"))
+    c["maze-safe-interval-0"] = _episode("maze", planner="SafeInterval", seed=0, map_seed=0, max_steps=300,
+                                         config=dict(planning="space-time"), **small_maze)
+    c["dense-fleet3-grid-0"] = _fleet("dense", 3, planner="GridSearch", seed=0, max_steps=250)
     c["maze-plan-once-0"] = _episode("maze", policy="plan-once", seed=0, max_steps=200, **small_maze)
     c["maze-distance-propagation-0"] = _episode("maze", policy="distance-propagation", seed=0, max_steps=200,
                                                 **small_maze)

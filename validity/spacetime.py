@@ -232,6 +232,22 @@ class PreparedTimedValidity:
         self._risk_levels: dict[float, tuple[memoryview, memoryview]] = {}
         self.counts = {"state_fast": 0, "state_exact": 0, "motion_fast": 0, "motion_exact": 0}
 
+    def arrival_low(self, window: Window, t_cap: float) -> NDArray[np.float64] | None:
+        """The worst-case arrival bound (earliest cover per cell) it holds, when it was prepared for
+        exactly ``window`` with the cap ``t_cap``; ``None`` otherwise (compute it then)."""
+        return self._arrays[0] if window == self._win and t_cap == self._t_cap else None
+
+    def risk_motion_raster(self, window: Window, t0: float, half_duration: float) -> NDArray[np.float64] | None:
+        """Its risk motion raster for motions from ``t0`` of half-duration ``half_duration`` on
+        ``window`` (built on first use, shared with its own motion checks); ``None`` when it was
+        prepared for another window, or the exact test decides such motions (:meth:`_risk_level`)."""
+        if window != self._win or not self._risk:
+            return None
+        level = self._risk_level(t0, half_duration)
+        if level is None:
+            return None
+        return np.frombuffer(level[0], dtype=np.float64).reshape(window.rows, window.cols)
+
     def _risk_level(self, t0: float, half_duration: float) -> tuple[memoryview, memoryview] | None:
         """The risk motion raster for a motion from ``t0`` of half-duration ``half_duration``.
 

@@ -48,14 +48,13 @@ def run_job(job: Job) -> Row:
     """Run ``job`` in this process (what a worker does for each line)."""
     from ompl_checkreset.episode import run_episode
     from ompl_checkreset.errors import ConfigError
-    from ompl_checkreset.planning import DEFAULT_PLANNER
     from ompl_checkreset.scenario import scenario_from_dict
 
     t0 = time.perf_counter()
     try:
         values = {k: v for k, v in job.scenario.items() if v is not None}
         sc = scenario_from_dict(values).replace(seed=job.seed)
-        planner = DEFAULT_PLANNER if job.planner == "none" else job.planner
+        planner = None if job.planner == "none" else job.planner  # "none": a policy without OMPL
         # Isolated here, so planners known to crash are allowed: their rows say `crashed`.
         result = run_episode(sc, planner, job.policy, refuse_known_crashes=False)
     except ConfigError as e:

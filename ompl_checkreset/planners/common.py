@@ -15,6 +15,12 @@
   looks up the sub-cell each sample falls in, one the segment touches).
 * :func:`sample_validity_raster`: for a plain ``SimpleSetup`` (no raster
   given), the raster of the validity checker at cell centres.
+* :class:`RasterPlanner`: the base of the planners that search a raster:
+  the query, the raster (given, or sampled on the first solve), the state
+  space's bounds as a box in grid units (:func:`grid_box`; the grid
+  searches leave out the sub-cells centred outside it,
+  :func:`centres_outside`, and :class:`RasterLine` refuses segments that
+  leave it), and the final check of a path planned on a sampled raster.
 
 No project imports beyond OMPL and numpy: the planners run with OMPL alone.
 """
@@ -24,6 +30,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -97,6 +104,23 @@ def space_bounds(si) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     return np.array([b.low[0], b.low[1]], dtype=float), np.array([b.high[0], b.high[1]], dtype=float)
 
 
+def grid_box(k: float, origin: NDArray, low: NDArray, high: NDArray) -> tuple[float, float, float, float]:
+    """The box ``low .. high`` (cells) in a raster's grid units (``k`` sub-cells per cell from ``origin``)."""
+    o = np.asarray(origin, dtype=float)
+    return ((low[0] - o[0]) * k, (low[1] - o[1]) * k, (high[0] - o[0]) * k, (high[1] - o[1]) * k)
+
+
+def centres_outside(shape: tuple[int, int], box: tuple[float, float, float, float]) -> NDArray[np.bool_]:
+    """The sub-cells whose centre lies outside ``box`` (grid units). A raster that covers the whole
+    world lets a grid path through such cells take the robot's disc past the world's edge; a path
+    of centres inside the box, with ends inside, stays inside (the box is convex)."""
+    rows, cols = shape
+    ul, wl, uh, wh = box
+    c = np.arange(cols) + 0.5
+    r = np.arange(rows) + 0.5
+    return ((r < wl) | (r > wh))[:, None] | ((c < ul) | (c > uh))[None, :]
+
+
 def sample_validity_raster(si, resolution: float) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
     """The validity checker at the centres of a grid of ``resolution`` over the space's bounds.
 
@@ -127,13 +151,20 @@ class RasterLine:
     raster count as blocked.
     """
 
-    def __init__(self, blocked: NDArray[np.bool_]):
+    def __init__(self, blocked: NDArray[np.bool_], box: tuple[float, float, float, float] | None = None):
         self.blocked = np.asarray(blocked, dtype=bool)
         self.rows, self.cols = self.blocked.shape
+        self.box = box  # (u_lo, w_lo, u_hi, w_hi): both ends must lie in it (then all of a segment does)
 
     def clear(self, u0: float, w0: float, u1: float, w1: float) -> bool:
-        """Whether every raster cell whose closed square the segment touches is free."""
+        """Whether the segment's ends are in the box and every raster cell whose closed square it
+        touches is free."""
         t = _TOUCH
+        if self.box is not None:
+            ul, wl, uh, wh = self.box
+            if not (ul - t <= min(u0, u1) and max(u0, u1) <= uh + t and wl - t <= min(w0, w1)
+                    and max(w0, w1) <= wh + t):
+                return False
         ua, ub = (u0, u1) if u0 <= u1 else (u1, u0)
         c_lo, c_hi = math.ceil(ua - t) - 1, math.floor(ub + t)
         if ua - t < 0 or ub + t > self.cols:
@@ -200,3 +231,77 @@ def string_pull(points: NDArray, clear: Callable[[NDArray, NDArray], bool]) -> N
 def polyline_length(points: Sequence[Sequence[float]] | NDArray) -> float:
     p = np.asarray(points, dtype=float)
     return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0
+
+
+def motions_ok(si, path: NDArray) -> bool:
+    """Whether OMPL's own motion check accepts every segment of ``path`` ((M, 2), cells)."""
+    # States from allocState belong to their Python objects (freeState too would free them twice).
+    a, b = si.allocState(), si.allocState()
+    for p, q in zip(path[:-1], path[1:], strict=True):
+        a[0], a[1] = float(p[0]), float(p[1])
+        b[0], b[1] = float(q[0]), float(q[1])
+        if not si.checkMotion(a, b):
+            return False
+    return True
+
+
+class RasterPlanner(ob.Planner):
+    """An OMPL planner that searches a boolean raster of forbidden states (``[row = y k, col = x k]``).
+
+    Args:
+        si: the space information (a 2D ``RealVectorStateSpace``).
+        blocked: the raster, cells from the origin 0 (e.g. the bridge's
+            planning raster); ``None``: sampled from the validity checker at
+            sub-cell centres (``1 / k`` apart from the bounds' low corner) on
+            the first solve.
+        cells_per_unit: ``k``.
+
+    Subclasses implement ``plan(blocked, k, start, goal, origin, box, stats)`` ->
+    an (M, 2) path in cells or ``None``; ``solve`` does the rest. With a
+    sampled raster sub-cells are only known at their centres, so every
+    motion of the path is also checked with ``si.checkMotion`` and the solve
+    fails if one is refused (use a finer ``k`` then). With a given raster the
+    exact segment test is the validity checker's own rule. ``last_stats``
+    holds the last solve's figures (``time_s`` and the subclass's own).
+    """
+
+    def __init__(self, si, blocked: NDArray[np.bool_] | None, cells_per_unit: float, name: str):
+        super().__init__(si, name)
+        self._si = si
+        self._blocked = None if blocked is None else np.asarray(blocked, dtype=bool)
+        self._origin = None if blocked is not None else space_bounds(si)[0]
+        self._k = float(cells_per_unit)
+        self._sampled = blocked is None
+        self.last_stats: dict = {}
+
+    def raster(self) -> tuple[NDArray[np.bool_], NDArray[np.float64], tuple[float, float, float, float]]:
+        """The raster, its origin and the space's bounds in its grid units, built on first use."""
+        if self._blocked is None:
+            self._blocked, self._origin = sample_validity_raster(self._si, 1.0 / self._k)
+        origin = np.zeros(2) if self._origin is None else np.asarray(self._origin, dtype=float)
+        return self._blocked, origin, grid_box(self._k, origin, *space_bounds(self._si))
+
+    def plan(self, blocked: NDArray[np.bool_], k: float, start: NDArray, goal: NDArray, origin: NDArray,
+             box: tuple[float, float, float, float], stats: dict) -> NDArray[np.float64] | None:
+        raise NotImplementedError
+
+    @guarded
+    def solve(self, ptc):
+        t0 = time.perf_counter()
+        ends = query_endpoints(self, ptc)
+        if ends is None:
+            return status("INVALID_START")
+        start, goal = ends
+        blocked, origin, box = self.raster()
+        stats: dict = {}
+        path = self.plan(blocked, self._k, start, goal, origin, box, stats)
+        stats["time_s"] = time.perf_counter() - t0
+        self.last_stats = stats
+        if path is None:
+            return status("TIMEOUT") if ptc() else status("ABORT")
+        if self._sampled and not motions_ok(self._si, path):
+            return status("ABORT")
+        return set_solution(self, path)
+
+    def clear(self) -> None:
+        super().clear()

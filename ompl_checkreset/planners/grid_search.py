@@ -48,16 +48,11 @@ import time
 
 import numpy as np
 from numpy.typing import NDArray
-from ompl import base as ob
 
 from ompl_checkreset.planners.common import (
     RasterLine,
-    guarded,
-    query_endpoints,
-    sample_validity_raster,
-    set_solution,
-    space_bounds,
-    status,
+    RasterPlanner,
+    centres_outside,
     string_pull,
 )
 
@@ -229,35 +224,45 @@ def dilate(blocked: NDArray[np.bool_], m: int, keep_free: list[tuple[int, int]])
 
 def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: NDArray, *,
                    origin: NDArray | None = None, shorten: bool = True, margin: int = 0,
+                   box: tuple[float, float, float, float] | None = None,
                    stats: dict | None = None) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
     sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
-    of the grid path between, shortened unless ``shorten`` is off. ``None`` if start or goal is in a
-    blocked sub-cell or no path exists."""
+    of the grid path between, shortened unless ``shorten`` is off; with ``box`` (grid units, the
+    state space's bounds) the path stays in it. ``None`` if start or goal is in a blocked sub-cell
+    or no path exists."""
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
     rows, cols = blocked.shape
     su, sw = (np.asarray(start, dtype=float) - o) * k
     gu, gw = (np.asarray(goal, dtype=float) - o) * k
 
+    searched = blocked if box is None else blocked | centres_outside(blocked.shape, box)
+
     def cell(u: float, w: float) -> tuple[int, int]:
-        return min(max(math.floor(w), 0), rows - 1), min(max(math.floor(u), 0), cols - 1)
+        # A point on a sub-cell's edge lies in both neighbours: take one the search may use (a goal
+        # on the state space's bound has the cells centred beyond it left out).
+        rs = [math.floor(w)] + ([math.floor(w) - 1] if w == math.floor(w) else [])
+        cs = [math.floor(u)] + ([math.floor(u) - 1] if u == math.floor(u) else [])
+        found = [(min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)) for r in rs for c in cs]
+        return next((rc for rc in found if not searched[rc]), found[0])
 
     t0 = time.perf_counter()
     cells = None
     if margin > 0:
+        # Clearance from what is blocked, not from the state space's edge (nothing moves beyond it).
         wide = dilate(blocked, margin, [cell(su, sw), cell(gu, gw)])
-        cells, length = grid_path(wide, cell(su, sw), cell(gu, gw))
+        cells, length = grid_path(wide if box is None else wide | (searched & ~blocked), cell(su, sw), cell(gu, gw))
         if cells is not None:
             blocked = wide
     if cells is None:
-        cells, length = grid_path(blocked, cell(su, sw), cell(gu, gw))
+        cells, length = grid_path(searched, cell(su, sw), cell(gu, gw))
     if stats is not None:
         stats.update(search_s=time.perf_counter() - t0, grid_length=length / k)
     if cells is None:
         return None
     uw = np.vstack([[su, sw], cells[:, ::-1] + 0.5, [gu, gw]])
     if shorten:
-        line = RasterLine(blocked)
+        line = RasterLine(blocked, box)
         uw = string_pull(uw, lambda a, b: line.clear(a[0], a[1], b[0], b[1]))
     # Drop repeated points (the start or goal at its cell's centre).
     keep = np.ones(len(uw), dtype=bool)
@@ -269,69 +274,24 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     return uw / k + o
 
 
-class GridSearch(ob.Planner):
+class GridSearch(RasterPlanner):
     """A* over a raster, then string pulling, as an OMPL planner (module docstring).
 
     Args:
-        si: the space information (a 2D ``RealVectorStateSpace``).
-        blocked: the raster of forbidden states (``[row = y k, col = x k]``, cells from the origin
-            0), e.g. the bridge's planning raster; ``None``: sampled from the validity checker at
-            sub-cell centres (``1 / k`` apart from the bounds' low corner) when ``solve`` is first called.
-        cells_per_unit: ``k``.
+        si, blocked, cells_per_unit: as :class:`~ompl_checkreset.planners.common.RasterPlanner`
+            (the raster given, or sampled from the validity checker).
         shorten: string pulling after the search (on by default).
         margin: sub-cells of clearance kept where possible (module docstring); 0 by default.
 
-    With a sampled raster, sub-cells are only known at their centres, so
-    every motion of the path is also checked with ``si.checkMotion`` and the
-    solve fails if one is refused (use a finer ``k`` then). With a given
-    raster the exact segment test is the validity checker's own rule.
     ``last_stats`` holds the search time and grid path length of the last solve.
     """
 
     def __init__(self, si, blocked: NDArray[np.bool_] | None = None, cells_per_unit: float = 2, *,
                  shorten: bool = True, margin: int = 0, name: str = "GridSearch"):
-        super().__init__(si, name)
-        self._si = si
-        self._blocked = None if blocked is None else np.asarray(blocked, dtype=bool)
-        self._origin = None if blocked is not None else space_bounds(si)[0]
-        self._k = float(cells_per_unit)
-        self._sampled = blocked is None
+        super().__init__(si, blocked, cells_per_unit, name)
         self.shorten = shorten
         self.margin = margin
-        self.last_stats: dict = {}
 
-    @guarded
-    def solve(self, ptc):
-        t0 = time.perf_counter()
-        ends = query_endpoints(self, ptc)
-        if ends is None:
-            return status("INVALID_START")
-        start, goal = ends
-        si = self._si
-        if self._blocked is None:
-            self._blocked, self._origin = sample_validity_raster(si, 1.0 / self._k)
-        origin = np.zeros(2) if self._origin is None else self._origin
-        stats: dict = {}
-        path = plan_on_raster(self._blocked, self._k, start, goal, origin=origin, shorten=self.shorten,
-                              margin=self.margin, stats=stats)
-        stats["time_s"] = time.perf_counter() - t0
-        self.last_stats = stats
-        if path is None:
-            return status("TIMEOUT") if ptc() else status("ABORT")
-        if self._sampled and not _motions_ok(si, path):
-            return status("ABORT")
-        return set_solution(self, path)
-
-    def clear(self) -> None:
-        super().clear()
-
-
-def _motions_ok(si, path: NDArray) -> bool:
-    # States from allocState belong to their Python objects (freeState too would free them twice).
-    a, b = si.allocState(), si.allocState()
-    for p, q in zip(path[:-1], path[1:], strict=True):
-        a[0], a[1] = float(p[0]), float(p[1])
-        b[0], b[1] = float(q[0]), float(q[1])
-        if not si.checkMotion(a, b):
-            return False
-    return True
+    def plan(self, blocked, k, start, goal, origin, box, stats):
+        return plan_on_raster(blocked, k, start, goal, origin=origin, shorten=self.shorten,
+                              margin=self.margin, box=box, stats=stats)

@@ -73,21 +73,21 @@ def deadlines(validity, k: int, window: Window, t0: float, t_end: float) -> NDAr
     fp = exact.footprints
     t_cap = float(t_end) + 1.0
     v = float(exact.max_speed)
+    held = getattr(validity, "arrival_low", None)  # a PreparedTimedValidity's, if prepared for this window
     if len(fp) == 0:
         d = np.full((window.rows, window.cols), t_cap)
-    elif getattr(validity, "_win", None) == window and getattr(validity, "_t_cap", None) == t_cap:
-        d = validity._arrays[0]
+    elif held is not None and (low := held(window, t_cap)) is not None:
+        d = low
     else:
         d = arrival_bounds(fp, k, window, t_cap, t0).low
     if len(fp) and fp.risk_eps is not None:
         # Grid moves last 1 / (k v) or sqrt 2 / (k v): half-durations from 0.5 / (k v) to 0.71 / (k v).
         half_lo, half_hi = 0.5 / (k * v), math.sqrt(0.5) / (k * v)
         levels = None
-        if getattr(validity, "_win", None) == window and hasattr(validity, "_risk_level"):
-            levels = [validity._risk_level(t0, h) for h in (half_lo, half_hi)]
+        if hasattr(validity, "risk_motion_raster"):
+            levels = [validity.risk_motion_raster(window, t0, h) for h in (half_lo, half_hi)]
         if levels is not None and all(lv is not None for lv in levels):
-            for lv in levels:
-                arr = np.frombuffer(lv[0], dtype=np.float64).reshape(window.rows, window.cols)
+            for arr in levels:
                 d = np.minimum(d, arr)
         else:
             d = np.minimum(d, risk_motion_bound(fp, k, window, t_cap, t0, half_lo * (1 - 1e-9),
@@ -97,6 +97,30 @@ def deadlines(validity, k: int, window: Window, t0: float, t_end: float) -> NDAr
     if exact.extra_arrival is not None:
         d = np.minimum(d, exact.extra_arrival[sl])
     return d
+
+
+_cost_to_go: dict = {}  # the last (static raster, k, goal) and its distances: one goal per episode
+
+
+def static_cost_to_go(static: NDArray[np.bool_], k: int, goal: NDArray) -> NDArray[np.float64]:
+    """Per sub-cell of ``static``: the length, cells, of a shortest 8-connected path of free sub-cells
+    to the goal's sub-cell (``inf`` where there is none); computed once per raster and goal (libtcod's
+    compiled Dijkstra, integer weights 5 and 7 for 1 and sqrt 2: within 1 % of the octile length)."""
+    import tcod.path
+
+    key = (id(static), static.shape, int(k), float(goal[0]), float(goal[1]))
+    found = _cost_to_go.get("key")
+    if found is not None and found[0] == key and found[1] is static:
+        return found[2]
+    rows, cols = static.shape
+    r = min(max(math.floor(goal[1] * k), 0), rows - 1)
+    c = min(max(math.floor(goal[0] * k), 0), cols - 1)
+    dist = tcod.path.maxarray(static.shape, dtype=np.int32)
+    dist[r, c] = 0
+    tcod.path.dijkstra2d(dist, (~static).astype(np.int32), 5, 7, out=dist)
+    out = np.where(dist == np.iinfo(np.int32).max, np.inf, dist / (5.0 * k))
+    _cost_to_go["key"] = (key, static, out)
+    return out
 
 
 def _block_min(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -149,6 +173,11 @@ def earliest_arrival(validity, k: int, start: NDArray, t0: float, goal: NDArray,
     p, q = grid_search._weights(4 * (rows + cols))
     g_rc = (math.floor(goal[1] * k) - win.r0, math.floor(goal[0] * k) - win.c0)
     gap = np.hypot(cu[None, :] - goal[0], cw[:, None] - goal[1])
+    if static.any():
+        # Among a map's walls the cell nearest the goal in a straight line can be a dead end behind
+        # a wall: an approximate plan heads for the cell nearest it around the walls instead.
+        around = static_cost_to_go(static, k, goal)[win.r0:win.r0 + rows, win.c0:win.c0 + cols]
+        gap = np.where(np.isfinite(around), around, gap + around.shape[0] + around.shape[1] + static.size)
     if 0 <= g_rc[0] < rows and 0 <= g_rc[1] < cols:
         gap[g_rc] = -1.0  # the goal's own cell first
     # Cells joined to no allowed 4-neighbour are dead ends for a target (no corner cutting isolates them).

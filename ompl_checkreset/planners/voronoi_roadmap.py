@@ -46,16 +46,10 @@ import time
 
 import numpy as np
 from numpy.typing import NDArray
-from ompl import base as ob
 
 from ompl_checkreset.planners.common import (
     RasterLine,
-    guarded,
-    query_endpoints,
-    sample_validity_raster,
-    set_solution,
-    space_bounds,
-    status,
+    RasterPlanner,
     string_pull,
 )
 
@@ -109,7 +103,8 @@ def _sampled_clear(blocked: NDArray[np.bool_], a: NDArray, b: NDArray, step: flo
 class Roadmap:
     """The Voronoi roadmap of a raster (module docstring, steps 1 and 2), grid units."""
 
-    def __init__(self, blocked: NDArray[np.bool_], spacing: int = 2, clearance_weight: float = 0.0):
+    def __init__(self, blocked: NDArray[np.bool_], spacing: int = 2, clearance_weight: float = 0.0,
+                 box: tuple[float, float, float, float] | None = None):
         from scipy.spatial import Voronoi
 
         self.clearance_weight = float(clearance_weight)
@@ -141,7 +136,7 @@ class Roadmap:
         from scipy.spatial import cKDTree
 
         self.clearance = cKDTree(self.sites).query(self.vertices)[0] if len(used) else np.empty(0)
-        self.line = RasterLine(self.blocked)
+        self.line = RasterLine(self.blocked, box)
 
     def site_tree(self):
         from scipy.spatial import cKDTree
@@ -226,14 +221,16 @@ class Roadmap:
 
 def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: NDArray, *,
                    origin: NDArray | None = None, shorten: bool = False, spacing: int = 2,
-                   clearance_weight: float = 0.0, stats: dict | None = None) -> NDArray[np.float64] | None:
+                   clearance_weight: float = 0.0, box: tuple[float, float, float, float] | None = None,
+                   stats: dict | None = None) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster's Voronoi roadmap (module
-    docstring), or ``None``. ``clearance_weight``: ``c`` in sub-cells."""
+    docstring), or ``None``. ``clearance_weight``: ``c`` in sub-cells; ``box``: the state space's
+    bounds in grid units (every segment stays in it)."""
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
     s = (np.asarray(start, dtype=float) - o) * k
     g = (np.asarray(goal, dtype=float) - o) * k
     t0 = time.perf_counter()
-    rm = Roadmap(blocked, spacing, clearance_weight)
+    rm = Roadmap(blocked, spacing, clearance_weight, box)
     t1 = time.perf_counter()
     banned: set[tuple[int, int]] = set()
     path = None
@@ -266,14 +263,11 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     return path / k + o
 
 
-class VoronoiRoadmap(ob.Planner):
+class VoronoiRoadmap(RasterPlanner):
     """The paper's Voronoi / Dijkstra planner as an OMPL planner (module docstring).
 
     Args:
-        si: the space information (a 2D ``RealVectorStateSpace``).
-        blocked: the raster of forbidden states (as :class:`~ompl_checkreset.planners.grid_search.GridSearch`);
-            ``None``: sampled from the validity checker at sub-cell centres.
-        cells_per_unit: ``k``.
+        si, blocked, cells_per_unit: as :class:`~ompl_checkreset.planners.common.RasterPlanner`.
         shorten: string pulling after the search (off by default).
         spacing: sub-cells between sites.
         clearance_cells: ``c`` of the edge weights, cells (module docstring).
@@ -282,41 +276,11 @@ class VoronoiRoadmap(ob.Planner):
     def __init__(self, si, blocked: NDArray[np.bool_] | None = None, cells_per_unit: float = 2, *,
                  shorten: bool = False, spacing: int = 2, clearance_cells: float = 2.0,
                  name: str = "VoronoiRoadmap"):
-        super().__init__(si, name)
-        self._si = si
-        self._blocked = None if blocked is None else np.asarray(blocked, dtype=bool)
-        self._origin = None if blocked is not None else space_bounds(si)[0]
-        self._k = float(cells_per_unit)
-        self._sampled = blocked is None
+        super().__init__(si, blocked, cells_per_unit, name)
         self.shorten = shorten
         self.spacing = spacing
         self.clearance_cells = clearance_cells
-        self.last_stats: dict = {}
 
-    @guarded
-    def solve(self, ptc):
-        ends = query_endpoints(self, ptc)
-        if ends is None:
-            return status("INVALID_START")
-        start, goal = ends
-        si = self._si
-        if self._blocked is None:
-            self._blocked, self._origin = sample_validity_raster(si, 1.0 / self._k)
-        origin = np.zeros(2) if self._origin is None else self._origin
-        stats: dict = {}
-        t = time.perf_counter()
-        path = plan_on_raster(self._blocked, self._k, start, goal, origin=origin, shorten=self.shorten,
-                              spacing=self.spacing, clearance_weight=self.clearance_cells * self._k, stats=stats)
-        stats["time_s"] = time.perf_counter() - t
-        self.last_stats = stats
-        if path is None:
-            return status("TIMEOUT") if ptc() else status("ABORT")
-        if self._sampled:
-            from ompl_checkreset.planners.grid_search import _motions_ok
-
-            if not _motions_ok(si, path):
-                return status("ABORT")
-        return set_solution(self, path)
-
-    def clear(self) -> None:
-        super().clear()
+    def plan(self, blocked, k, start, goal, origin, box, stats):
+        return plan_on_raster(blocked, k, start, goal, origin=origin, shorten=self.shorten, spacing=self.spacing,
+                              clearance_weight=self.clearance_cells * k, box=box, stats=stats)
