@@ -1,0 +1,156 @@
+"""The OMPL bridge for robots with a turning radius: Dubins (``car``) and Reeds-Shepp curves.
+
+Groundwork of issue 19, not yet used by the check-and-reset loop. A disc
+robot at any heading covers the same cells, so the validity of a pose is the
+planning raster's at its position (``validity.ompl_adapter.raster_validity_fn``,
+the (x, y) bridge's rule), and only the curves between poses differ.
+
+:func:`solve_se2` plans from a pose to a goal position (any heading, or a
+heading within a tolerance) and returns the solution sampled along its
+curves at arc-length spacing ``ds`` (:func:`ompl_checkreset.kinematics.sample_curve`),
+every sample re-checked against the raster: an (M, 3) array of poses a loop
+can follow at its speed.
+
+Planners: only single-tree ones (:data:`SE2_PLANNERS`: RRT, KPIECE1,
+RRTstar). A bidirectional planner (RRTConnect, BKPIECE1, LBKPIECE1, BFMT)
+grows its goal tree by curves *into* its states but the solution is read
+forward, and a Dubins curve from ``a`` to ``b`` is not the reverse of the one
+from ``b`` to ``a`` (``hasSymmetricInterpolate`` is False): the curve it
+checked is not the curve of the path. PRM and PRMstar connect roadmap states
+in one direction and search the graph in the other. BITstar, given a goal
+region it may sample, asks for goal samples without end (it hung here).
+Reeds-Shepp curves are symmetric, but the same list keeps the two models
+alike.
+
+Determinism as in ``planning.py``: ``seed_ompl`` before any OMPL object,
+iteration-count termination, the wall clock as a safety net.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from ompl import base as ob
+from ompl import geometric as og
+
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.kinematics import RobotModel, sample_curve, wrap
+from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
+from validity.ompl_adapter import raster_validity_fn
+
+SE2_PLANNERS = ("RRT", "KPIECE1", "RRTstar")  # single-tree (module docstring)
+
+
+@dataclass(frozen=True)
+class SE2Problem:
+    """One planning query for a robot with a turning radius.
+
+    Attributes:
+        blocked: the planning raster (``True`` = the robot's centre may not be there), ``k`` per cell.
+        cells_per_unit: ``k``.
+        lower, upper: bounds of the robot's centre, cells.
+        start: ``(x, y, heading)``.
+        goal: ``(x, y)``; reached within ``goal_tolerance`` cells.
+        goal_heading: required heading at the goal (``None``: any), within ``heading_tolerance`` rad.
+    """
+
+    blocked: NDArray[np.bool_]
+    cells_per_unit: int
+    lower: tuple[float, float]
+    upper: tuple[float, float]
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    goal_tolerance: float = 0.5
+    goal_heading: float | None = None
+    heading_tolerance: float = 0.3
+
+
+@dataclass(frozen=True)
+class SE2Plan:
+    status: PlanStatus
+    poses: NDArray[np.float64]  # (M, 3), sampled at ds along the curves; empty unless EXACT
+    planning_time_s: float
+    iterations: int = 0
+
+
+def check_se2_planner(name: str) -> None:
+    """``ConfigError`` for a planner the curved models do not take (module docstring)."""
+    if name not in SE2_PLANNERS:
+        raise ConfigError("planner", f"{name} cannot plan Dubins or Reeds-Shepp curves here (a bidirectional "
+                          f"or roadmap planner checks curves in the other direction); use one of "
+                          f"{', '.join(SE2_PLANNERS)}")
+
+
+def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, seed: int,
+              ds: float = 0.25) -> SE2Plan:
+    """Plan a curve from ``problem.start`` to the goal for ``model`` (``car`` or ``reeds-shepp``); pure given
+    ``seed``. The returned poses start at the start pose exactly and every one of them is valid in the
+    raster; consecutive poses are at most ``ds`` apart along the curve."""
+    t_begin = time.perf_counter()
+    empty = np.empty((0, 3))
+    check_se2_planner(config.planner)
+    spec = planner_spec(config.planner)
+    valid_xy = raster_validity_fn(problem.blocked, problem.cells_per_unit)
+    sx, sy, sh = (float(v) for v in problem.start)
+    seed_ompl(seed)
+    space = model.state_space()
+    bounds = ob.RealVectorBounds(2)
+    for i in range(2):
+        bounds.setLow(i, float(problem.lower[i]))
+        bounds.setHigh(i, float(problem.upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(lambda s: space.satisfiesBounds(s) and valid_xy((s.getX(), s.getY())))
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())
+    start = space.allocState()
+    start.setXY(sx, sy)
+    start.setYaw(sh)
+    if not si.isValid(start):
+        return SE2Plan(PlanStatus.INVALID_START, empty, time.perf_counter() - t_begin)
+    gx, gy = (float(v) for v in problem.goal)
+    tol = max(1e-6, float(problem.goal_tolerance))
+    want, htol = problem.goal_heading, float(problem.heading_tolerance)
+
+    rng = np.random.default_rng(seed)  # the goal's headings: a pure function of the seed too
+
+    class Goal(ob.GoalSampleableRegion):
+        def distanceGoal(self, s) -> float:  # noqa: N802 (OMPL's name)
+            d = max(0.0, math.hypot(s.getX() - gx, s.getY() - gy) - tol)
+            if want is not None:
+                d += max(0.0, abs(float(wrap(s.getYaw() - want))) - htol)
+            return d
+
+        def sampleGoal(self, s) -> None:  # noqa: N802 (OMPL's name)
+            # The goal position, at the wanted heading or any: a goal bias for the planner.
+            s.setXY(gx, gy)
+            s.setYaw(float(want if want is not None else rng.uniform(-math.pi, math.pi)))
+
+        def maxSampleCount(self) -> int:  # noqa: N802 (OMPL's name)
+            return 1 << 30
+
+    goal = Goal(si)
+    goal.setThreshold(1e-9)
+    ss.setStartState(start)
+    ss.setGoal(goal)
+    ss.setPlanner(getattr(og, spec.name)(si))
+    budget = Budget(spec, config)
+    ss.solve(budget.ptc)
+    if not ss.haveExactSolutionPath():
+        status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
+        return SE2Plan(status, empty, time.perf_counter() - t_begin, budget.count[0])
+    path = og.PathGeometric(ss.getSolutionPath())
+    # Copy the poses out now (OMPL's states die with the setup), then sample each curve.
+    states = [(path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
+              for i in range(path.getStateCount())]
+    states[0] = (sx, sy, sh)
+    pieces = [sample_curve(space, a, b, ds)[:-1] for a, b in zip(states[:-1], states[1:], strict=True)]
+    poses = np.vstack([*pieces, np.asarray(states[-1:], dtype=float)]) if pieces else np.asarray(states)
+    # OMPL checked the curves at its resolution; the samples handed on are re-checked here.
+    if not all(valid_xy((x, y)) for x, y, _ in poses):
+        return SE2Plan(PlanStatus.FAILED, empty, time.perf_counter() - t_begin, budget.count[0])
+    return SE2Plan(PlanStatus.EXACT, poses, time.perf_counter() - t_begin, budget.count[0])
