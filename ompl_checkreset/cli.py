@@ -40,10 +40,10 @@ def _policy_names() -> str:
     return ", ".join(POLICIES)
 
 
-def _default_planner(planning: str | None = None) -> str:
+def _default_planner(planning: str | None = None, robot_model: str = "disc") -> str:
     from ompl_checkreset.planning import default_planner
 
-    return default_planner(planning or "xy")
+    return default_planner(planning or "xy", robot_model)
 
 
 # Placeholders of help texts, filled in only when that help is shown: the registries
@@ -99,6 +99,12 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                    help="each obstacle's radius drawn uniformly from [LO, HI], cells")
     p.add_argument("--obstacle-speed-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="each obstacle's speed bound drawn uniformly from [LO, HI]")
+    p.add_argument("--robot", help="robot model: disc (default), car (Dubins, forward only) or reeds-shepp "
+                   "(forward and reverse); docs/robots.md")
+    p.add_argument("--turning-radius", type=float, metavar="R", help="car and reeds-shepp: minimum turning "
+                   "radius, cells (default 5)")
+    p.add_argument("--start-heading", type=float, metavar="THETA", help="the robot's heading at the start, "
+                   "radians from +x (default 0)")
     p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
     p.add_argument("--line-of-sight", action="store_true",
                    help="a check sees only obstacles in sight through the static map")
@@ -187,6 +193,7 @@ _FIELDS = {
     "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
     "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
     "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
+    "robot": "robot_model", "turning_radius": "turning_radius", "start_heading": "start_heading",
 }
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
 
@@ -376,7 +383,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             if given:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
     _refuse_unused_planner(args)
-    pconf = _planner_config(args, _default_planner(args.planning) if args.planner is None else args.planner)
+    pconf = _planner_config(args, _default_planner(args.planning, sc.robot_model) if args.planner is None
+                            else args.planner)
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)

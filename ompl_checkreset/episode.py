@@ -34,12 +34,12 @@ __all__ = ["EpisodeResult", "Outcome", "check_reachable", "episode_result", "mak
 
 
 def planner_config(planner: str | PlannerConfig | None, refuse_known_crashes: bool = True,
-                   planning: str = "xy") -> PlannerConfig:
+                   planning: str = "xy", robot_model: str = "disc") -> PlannerConfig:
     """The bridge's config for a registry name, a config, or ``None`` (the default planner of ``planning``);
     :class:`ConfigError` for a planner known to crash (unless ``refuse_known_crashes`` is off: the
     benchmark's isolated workers record the crash)."""
     if planner is None:
-        planner = default_planner(planning)
+        planner = default_planner(planning, robot_model)
     pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
     if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
@@ -89,7 +89,7 @@ def run_episode(
         the metrics, with ``.trace`` holding the arrays per step.
     """
     config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
-    pconf = planner_config(planner, refuse_known_crashes, getattr(config, "planning", "xy"))
+    pconf = planner_config(planner, refuse_known_crashes, getattr(config, "planning", "xy"), scenario.robot_model)
     check_reachable(scenario, scenario.start, scenario.goal, pconf)
     for w in scenario.warnings():
         log.warning(w)

@@ -125,23 +125,28 @@ def _gear(pose, u: float, length: float) -> int:
     return 1 if (x1 - x0) * math.cos(h0) + (y1 - y0) * math.sin(h0) >= 0 else -1
 
 
+_GEAR_PROBES = 64  # at least this many gear probes along a curve (a Reeds-Shepp curve has at most 2 cusps)
+
+
 def _with_cusps(us: list[float], pose, length: float) -> list[float]:
-    """``us`` with the fraction of every gear change between consecutive entries added (bisection to
-    about 1e-12 of the curve)."""
-    out = [us[0]]
-    gears = [_gear(pose, u, length) for u in us]
-    for i in range(len(us) - 1):
-        if gears[i] != gears[i + 1]:
-            lo, hi = us[i], us[i + 1]
+    """``us`` with the fraction of every gear change added: gears probed at :data:`_GEAR_PROBES` or more
+    points (several per sample: two cusps may lie between two samples), each change located by
+    bisection to about 1e-12 of the curve."""
+    m = max(_GEAR_PROBES, 4 * (len(us) - 1))
+    probes = [j / m for j in range(m + 1)]
+    gears = [_gear(pose, u, length) for u in probes]
+    cusps = []
+    for j in range(m):
+        if gears[j] != gears[j + 1]:
+            lo, hi = probes[j], probes[j + 1]
             for _ in range(48):
                 mid = 0.5 * (lo + hi)
-                if _gear(pose, mid, length) == gears[i]:
+                if _gear(pose, mid, length) == gears[j]:
                     lo = mid
                 else:
                     hi = mid
-            out.append(0.5 * (lo + hi))
-        out.append(us[i + 1])
-    return out
+            cusps.append(0.5 * (lo + hi))
+    return sorted(set(us) | set(cusps))
 
 
 def swept_margin(ds: float) -> float:
@@ -162,9 +167,10 @@ def violations(model: RobotModel, poses: NDArray, dt: float, *, rel_tol: float =
     """The steps ``k`` (pose ``k`` to ``k + 1``) of ``poses`` ((T+1, 3): x, y, heading) that break
     ``model``'s constraints, each with the reason; ``[]`` when every step respects it.
 
-    * ``car`` and ``reeds-shepp``: the heading changes by at most the
-      distance moved over the turning radius (with ``rel_tol`` for the chord
-      of a sampled arc being shorter than the arc), and the motion is along
+    * ``car`` and ``reeds-shepp``: the heading changes by at most what an arc
+      of the turning radius turns over a chord of the distance moved
+      (``2 asin(d / 2R)``, about ``d / R``; ``rel_tol`` of slack for a step
+      over a knot of a sampled curve), and the motion is along
       the heading (the chord of an arc leaves at half the turn from it):
       forward for ``car``, forward or backward for ``reeds-shepp``.
     * ``diff-drive``: the heading changes by at most ``max_turn_rate * dt``
@@ -183,7 +189,8 @@ def violations(model: RobotModel, poses: NDArray, dt: float, *, rel_tol: float =
     for k in range(len(d)):
         moved = dist[k] > _STILL
         if model.kind in CURVED:
-            bound = dist[k] / model.turning_radius * (1 + rel_tol) + _ANGLE_TOL
+            # A chord of length c of an arc of radius >= R turns by at most 2 asin(c / 2R).
+            bound = 2 * math.asin(min(1.0, dist[k] / (2 * model.turning_radius))) * (1 + rel_tol) + _ANGLE_TOL
             if turn[k] > bound:
                 out.append((k, f"turned {turn[k]:.4g} rad over {dist[k]:.4g} cells (at most {bound:.4g})"))
                 continue
@@ -197,9 +204,11 @@ def violations(model: RobotModel, poses: NDArray, dt: float, *, rel_tol: float =
         # A chord of a circular arc leaves at half the turn from the start heading.
         mid = p[k, 2] + 0.5 * float(wrap(p[k + 1, 2] - p[k, 2]))
         off = abs(float(wrap(math.atan2(d[k, 1], d[k, 0]) - mid)))
-        # Tolerance: the chord direction of a sampled (piecewise) arc is exact only for one arc per
-        # step; a step over a knot of a sampled curve is off by at most the turn itself.
-        tol = 0.5 * turn[k] + rel_tol + abs_tol
+        # A chord of one arc leaves at exactly half the turn; over a step of several arcs (an S-bend,
+        # or a knot of a sampled curve) the heading along it stays within distance / R of its
+        # start, and so does the chord's direction.
+        curl = dist[k] / model.turning_radius * (1 + rel_tol) if model.kind in CURVED else rel_tol
+        tol = 0.5 * turn[k] + curl + abs_tol
         if off <= tol:
             continue
         if model.kind == "reeds-shepp" and abs(off - math.pi) <= tol:

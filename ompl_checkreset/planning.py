@@ -133,8 +133,14 @@ DEFAULT_PLANNER = "GridSearch"
 DEFAULT_SPACE_TIME_PLANNER = "SafeInterval"
 
 
-def default_planner(planning: str = "xy") -> str:
-    """The registry's default planner for a check-and-reset planning mode (``"xy"`` or ``"space-time"``)."""
+DEFAULT_CURVED_PLANNER = "RRT"  # car and reeds-shepp robots: single-tree planners only (planning_se2)
+
+
+def default_planner(planning: str = "xy", robot_model: str = "disc") -> str:
+    """The registry's default planner for a check-and-reset planning mode (``"xy"`` or ``"space-time"``)
+    and robot model."""
+    if robot_model in ("car", "reeds-shepp"):
+        return DEFAULT_CURVED_PLANNER
     return DEFAULT_SPACE_TIME_PLANNER if planning == "space-time" else DEFAULT_PLANNER
 
 # name -> the OMPL PathSimplifier calls it makes, in order.

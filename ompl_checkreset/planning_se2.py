@@ -39,7 +39,7 @@ from ompl import geometric as og
 
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.kinematics import RobotModel, sample_curve, wrap
-from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
+from ompl_checkreset.planning import SIMPLIFIERS, Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
 from validity.ompl_adapter import raster_validity_fn
 
 SE2_PLANNERS = ("RRT", "KPIECE1", "RRTstar")  # single-tree (module docstring)
@@ -144,6 +144,11 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
         status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
         return SE2Plan(status, empty, time.perf_counter() - t_begin, budget.count[0])
     path = og.PathGeometric(ss.getSolutionPath())
+    # OMPL's simplifier interpolates with the state space: its shortcuts are curves of the model too.
+    if SIMPLIFIERS[config.simplify]:
+        ps = og.PathSimplifier(si)
+        for call in SIMPLIFIERS[config.simplify]:
+            getattr(ps, call)(path)
     # Copy the poses out now (OMPL's states die with the setup), then sample each curve.
     states = [(path.getState(i).getX(), path.getState(i).getY(), path.getState(i).getYaw())
               for i in range(path.getStateCount())]

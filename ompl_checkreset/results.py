@@ -180,7 +180,7 @@ class FleetResult:
 
 
 def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, obstacles: list,
-                seen: list) -> Trace:
+                seen: list, headings: list | None = None) -> Trace:
     """A robot's (possibly partial) trace from what the simulation logged: its position and the obstacles at
     each instant, its last sightings per step, its sensor's checks and its adopted plans."""
     dt = scenario.dt
@@ -218,6 +218,7 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
         seen_step=seen_arr,
         footprint=scenario.footprint,
         risk_eps=scenario.risk_eps if scenario.footprint == "risk" else float("nan"),
+        robot_heading=None if headings is None else np.asarray(headings[: len(robots_arr)], dtype=float),
     )
 
 

@@ -85,6 +85,13 @@ class Scenario:
             the world's stream) instead of ``obstacle_radius`` / ``obstacle_speed``.
         obstacle_radii, obstacle_speeds: optional lists, one value per
             obstacle (take precedence over the ranges).
+        robot_model: how the robot may move: ``"disc"`` (any direction), ``"car"``
+            (forward only, Dubins curves of ``turning_radius``) or
+            ``"reeds-shepp"`` (forward and reverse); ``"diff-drive"`` is not built
+            yet (:mod:`ompl_checkreset.kinematics`).
+        turning_radius: the car models' minimum turning radius, cells.
+        max_turn_rate: the diff-drive's angular speed bound, radians per time unit.
+        start_heading: the robot's heading at the start, radians from +x.
         robots: optional fleet, a list of ``(start, goal)`` pairs, one per
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
@@ -121,6 +128,10 @@ class Scenario:
     obstacle_radii: tuple[float, ...] | None = None
     obstacle_speeds: tuple[float, ...] | None = None
     robots: tuple[tuple[tuple[float, float], tuple[float, float]], ...] | None = None
+    robot_model: str = "disc"
+    turning_radius: float = 5.0
+    max_turn_rate: float = 1.0
+    start_heading: float = 0.0
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
@@ -228,6 +239,30 @@ class Scenario:
                 "obstacle_count",
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
+        self._check_robot_model()
+
+    def _check_robot_model(self) -> None:
+        """The robot's motion model (ompl_checkreset.kinematics): what is built so far."""
+        from ompl_checkreset.kinematics import CURVED, RobotModel
+
+        RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)  # its own field errors
+        v = self.start_heading
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError("start_heading", f"must be a finite number (radians), got {quote(v)}")
+        object.__setattr__(self, "start_heading", float(v))
+        if self.robot_model not in ("disc", *CURVED):
+            raise ConfigError("robot_model", f"{self.robot_model} is not built yet (issue 19); use one of "
+                              f"disc, {', '.join(CURVED)}")
+        if self.robot_model != "disc" and self.robots is not None:
+            raise ConfigError("robot_model", f"a fleet of {self.robot_model} robots is not built yet; "
+                              "fleets are of disc robots")
+
+    @property
+    def motion_model(self):
+        """The robot's :class:`~ompl_checkreset.kinematics.RobotModel`."""
+        from ompl_checkreset.kinematics import RobotModel
+
+        return RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)
 
     def _check_obstacles_fit(self) -> None:
         """An obstacle must fit in the world with room to move: twice its radius below the shorter side."""

@@ -98,6 +98,8 @@ class _Robot:
     seen: list[NDArray] = field(default_factory=list)  # last sighting per obstacle, per step taken
     wall_s: float = 0.0
     announced: tuple[NDArray, NDArray] | None = None
+    headings: list[float] | None = None  # its heading at each instant, for a robot model that has one
+    pending_heading: float = 0.0  # the heading its policy chose for the next instant
     _last: object = None  # the last ``last_seen`` object and its steps (unchanged between observations)
     _last_steps: NDArray | None = None
 
@@ -200,6 +202,8 @@ class Simulation:
             start = np.asarray(rsc.start, dtype=float)
             done = math.dist(rsc.start, rsc.goal) <= rsc.goal_tolerance
             r = _Robot(i, rsc, pol, sensor, start, done, [start.copy()], [self.world.positions.copy()])
+            if rsc.robot_model != "disc":
+                r.headings = [float(rsc.start_heading)]
             r.announced = hold(start, 0.0)
             self.robots.append(r)
         self._paths = [[r.position.copy()] for r in self.robots]
@@ -238,11 +242,18 @@ class Simulation:
             if self.fleet:
                 r.policy.coordinate(self._peers_of(a, t))
             step = np.asarray(r.policy.act(t, r.position, r.sensor), dtype=float)
+            heading = None
+            if step.shape == (3,):  # (x, y, heading): a robot model with a heading
+                step, heading = step[:2], float(step[2])
             if math.dist(step, r.position) > max_step:
                 who = f"robot {r.index} ({r.policy.name})" if self.fleet else f"policy {r.policy.name}"
                 raise RuntimeError(f"{who} moved {math.dist(step, r.position):.6g} cells in one step "
                                    f"(limit {sc.robot_speed * dt:g})")
             nxt[a] = step
+            if r.headings is not None:
+                if heading is None:
+                    raise RuntimeError(f"policy {r.policy.name} gave no heading for a {r.scenario.robot_model} robot")
+                r.pending_heading = heading
             if self.fleet:
                 r.announced = r.policy.announced(t, r.position, step)
             # What the robot knew when it took step k: last sighting per obstacle (-1: never seen).
@@ -255,6 +266,8 @@ class Simulation:
             if not r.done:
                 r.position = nxt[a]
                 r.robots.append(r.position.copy())
+                if r.headings is not None:
+                    r.headings.append(r.pending_heading)
                 r.obstacles.append(obstacles)
                 if math.dist(r.position, r.scenario.goal) <= r.scenario.goal_tolerance:
                     r.done = True
@@ -285,7 +298,8 @@ class Simulation:
     def trace(self, a: int = 0) -> Trace:
         """The (possibly partial) trace of robot ``a`` (index among the robots that run)."""
         r = self.robots[a]
-        return build_trace(r.scenario, self.world, r.sensor, r.policy.stats.plans, r.robots, r.obstacles, r.seen)
+        return build_trace(r.scenario, self.world, r.sensor, r.policy.stats.plans, r.robots, r.obstacles, r.seen,
+                           r.headings)
 
     def outcome(self, a: int = 0) -> Outcome:
         return Outcome.REACHED if self.robots[a].done else Outcome.STEP_LIMIT

@@ -55,6 +55,9 @@ class Trace:
         footprint: footprint model, ``"disc"``, ``"square"`` or ``"risk"``.
         risk_eps: the risk model's exceedance probability (``nan`` unless
             ``footprint == "risk"``; traces written before it existed load as ``nan``).
+        robot_heading: (T+1,) the robot's heading at each instant, radians, for a
+            robot model with one (``car``, ``reeds-shepp``); ``None`` (absent
+            from the file) for the disc robot.
     """
 
     time: NDArray[np.float64]
@@ -78,6 +81,7 @@ class Trace:
     seen_step: NDArray[np.int64]
     footprint: str
     risk_eps: float = float("nan")
+    robot_heading: NDArray[np.float64] | None = None
 
     @property
     def steps(self) -> int:
@@ -92,7 +96,8 @@ class Trace:
         """Write an uncompressed ``.npz`` with one array per field, at exactly ``path``."""
         # A file object, because np.savez appends ".npz" to a name without it.
         with Path(path).open("wb") as f:
-            np.savez(f, **{f.name: np.asarray(getattr(self, f.name)) for f in fields(self)})
+            np.savez(f, **{f.name: np.asarray(getattr(self, f.name)) for f in fields(self)
+                           if getattr(self, f.name) is not None})
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
@@ -109,6 +114,8 @@ class Trace:
     def equals(self, other: Trace) -> bool:
         """Field-by-field exact equality."""
         def same(a, b) -> bool:
+            if a is None or b is None:
+                return a is None and b is None
             a, b = np.asarray(a), np.asarray(b)
             nan_ok = a.dtype.kind == "f" and b.dtype.kind == "f"  # risk_eps is nan for worst-case traces
             return bool(np.array_equal(a, b, equal_nan=nan_ok))
@@ -143,8 +150,10 @@ _LAYOUT: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "seen_step": ("int", ("T1", "N")),
     "footprint": ("str", ()),
     "risk_eps": ("float", ()),
+    "robot_heading": ("float", ("T1",)),
 }
-_OPTIONAL = ("risk_eps",)  # traces written before it existed load with nan
+# Traces written before these existed load with nan; robot_heading is absent for a disc robot.
+_OPTIONAL = ("risk_eps", "robot_heading")
 _KINDS = {"float": "fiu", "int": "iu", "bool": "b", "str": "U"}
 # Most a size may be (T1 and N also by their product, below).
 _MOST = {"T1": MAX_STEPS + 1, "N": MAX_OBSTACLES, "H": MAX_SIDE, "W": MAX_SIDE, "M": MAX_PLAN_POINTS,
@@ -303,7 +312,7 @@ def _check_values(a: dict[str, np.ndarray]) -> dict[str, Any]:
     if not (math.isnan(eps) or 0 <= eps <= 1):
         raise _ArrayError("risk_eps", f"must be nan or a probability, got {eps!r}")
     for name, (kind, _) in _LAYOUT.items():
-        if kind != "float" or name == "risk_eps":
+        if kind != "float" or name == "risk_eps" or name not in a:
             continue
         v = a[name]
         if not np.all(np.isfinite(v)):

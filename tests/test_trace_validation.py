@@ -21,7 +21,7 @@ def arrays() -> dict[str, np.ndarray]:
     sc = preset("dense", seed=2, width=30, height=30, goal=(29.5, 29.5), obstacle_count=6, sensor_range=8.0)
     tr = run_episode(sc).trace
     assert len(tr.checks) and len(tr.plan_steps) and (tr.seen_step == -1).any()
-    return {k: np.asarray(getattr(tr, k)) for k in tr.__dataclass_fields__}
+    return {k: np.asarray(getattr(tr, k)) for k in tr.__dataclass_fields__ if getattr(tr, k) is not None}
 
 
 def npy(a: np.ndarray) -> bytes:

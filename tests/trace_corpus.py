@@ -48,6 +48,8 @@ def episode_digest(result) -> str:
     tr = result.trace
     for f in fields(tr):
         v = getattr(tr, f.name)
+        if v is None:  # an optional array this trace has not (robot_heading of a disc robot)
+            continue
         if isinstance(v, str | int | float):
             h.update(f"{f.name}={v!r};".encode())
         else:

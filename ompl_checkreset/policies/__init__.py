@@ -39,7 +39,21 @@ class PolicyEntry:
 
 
 def _check_and_reset(scenario, planner, rng, config):
+    if scenario.robot_model != "disc":
+        from ompl_checkreset.policies.curved import CurvedCheckAndReset
+
+        return CurvedCheckAndReset(scenario, planner, config, rng)
     return CheckAndReset(scenario, planner, config, rng)
+
+
+def _disc_only(build):
+    """Policies built for the disc robot only: a one-line error for the others."""
+    def checked(scenario, planner, rng, config):
+        if scenario.robot_model != "disc":
+            raise ConfigError("policy", f"a {scenario.robot_model} robot runs check-and-reset only")
+        return build(scenario, planner, rng, config)
+
+    return checked
 
 
 def _plan_once(scenario, planner, rng, config):
@@ -72,13 +86,13 @@ REGISTRY: dict[str, PolicyEntry] = {
         _check_and_reset, lambda: CheckResetConfig),
     "distance-propagation": PolicyEntry(
         "Willms and Yang's dynamic system: sees all obstacles every step, backs up on collision",
-        _distance_propagation, _dp_config, uses_planner=False),
+        _disc_only(_distance_propagation), _dp_config, uses_planner=False),
     "plan-once": PolicyEntry(
         "plan with OMPL at the start and never check (what happens without checking)",
-        _plan_once, lambda: CheckResetConfig),
+        _disc_only(_plan_once), lambda: CheckResetConfig),
     "replan-every-step": PolicyEntry(
         "check and replan with OMPL every step (most information, most cost)",
-        _replan_every_step, lambda: CheckResetConfig),
+        _disc_only(_replan_every_step), lambda: CheckResetConfig),
 }
 
 # name -> description (the CLI's `policies` listing).

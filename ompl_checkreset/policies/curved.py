@@ -1,0 +1,180 @@
+"""Check and reset for robots with a turning radius: a car (Dubins) and a Reeds-Shepp car.
+
+The loop is :class:`~ompl_checkreset.policies.check_and_reset.CheckAndReset`
+unchanged in what matters for safety: the same belief, the same footprint
+rule (the robot stops before the first possible conflict), the same exact
+conflict scan of the timed plan. What differs is what a plan and a step may
+be:
+
+* :class:`CurvedReplanner` plans Dubins or Reeds-Shepp curves from the robot's
+  pose (:mod:`ompl_checkreset.planning_se2`) over the same planning raster as
+  the (x, y) replanner, and hands the loop the curve sampled at one step of
+  arc length (cusps as samples of their own): a plan whose knots are the
+  robot's positions at successive steps. The robot drives the chords between
+  them (the simulation moves it in straight lines between steps), so the
+  loop's exact scan of the knots' polyline is a scan of what it drives, and
+  every chord is tested exactly against the static map. Within a step a chord
+  leaves the arc by at most ``step**2 / (8 R)`` (0.025 cells for a step of 1
+  and R = 5), which is the only departure from the curve, and a chord of an
+  arc is a motion the car may make in the limit (``kinematics.violations``
+  accepts it).
+* The fallback step stands still or drives one step along an arc of the
+  tightest turn or straight, forward (and, for Reeds-Shepp, backward): never
+  sideways. Standing still is always allowed (the model stops instantly, as
+  the disc robot does).
+* The alternatives to a check (wait, slow down, detour) are off: a retimed
+  plan would put step positions between the curve's samples.
+
+Each step returns ``(x, y, heading)``; the simulation logs the heading
+(``Trace.robot_heading``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.geometry import segments_hit_static
+from ompl_checkreset.planning import PlannerConfig, PlanStatus
+from ompl_checkreset.planning_se2 import SE2Problem, check_se2_planner, solve_se2
+from ompl_checkreset.policies.base import PolicyStats
+from ompl_checkreset.policies.belief import Belief
+from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig
+from ompl_checkreset.policies.plans import Marker, Plan
+from ompl_checkreset.policies.replanning import XYReplanner, _seed
+from ompl_checkreset.scenario import Scenario
+
+
+class CurvedReplanner(XYReplanner):
+    """Dubins or Reeds-Shepp plans from the robot's pose against the planning raster (module docstring).
+
+    ``heading`` is the robot's heading at the next ``plan`` call (the policy
+    keeps it current); ``last_poses`` the poses of the last plan made, one
+    per knot.
+    """
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 *, cells_per_unit: int = 2):
+        check_se2_planner(planner.planner)
+        super().__init__(scenario, planner, rng, stats, cells_per_unit=cells_per_unit)
+        self.model = scenario.motion_model
+        self.heading = float(scenario.start_heading)
+        self.last_poses: NDArray[np.float64] | None = None
+
+    def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
+             marker: Marker | None = None) -> Plan | None:
+        sc = self.scenario
+        blocked, marked = self.raster(t, robot, belief, False, marker)
+        problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
+                             (float(robot[0]), float(robot[1]), self.heading), tuple(self._goal), sc.goal_tolerance)
+        budget = self.planner.max_iterations * 4 ** min(effort, 3)
+        step = sc.robot_speed * sc.dt
+        res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
+                        _seed(self._rng), ds=step)
+        self._stats.planning_times_s.append(res.planning_time_s)
+        self._stats.planning_steps.append(round(t / sc.dt))
+        if res.status is not PlanStatus.EXACT:
+            return None
+        poses = res.poses
+        # Repeated positions (a cusp sampled twice) would be steps of no motion: keep the later pose.
+        keep = np.ones(len(poses), dtype=bool)
+        keep[:-1] = np.hypot(*np.diff(poses[:, :2], axis=0).T) > 1e-12
+        keep[0] = True
+        poses = poses[keep]
+        if len(poses) < 2:
+            return None
+        a, b = poses[:-1, :2], poses[1:, :2]
+        if segments_hit_static(a, b, sc.robot_radius, sc.blocked).any():  # the chords the robot drives
+            return None
+        self.last_poses = poses
+        times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
+        return Plan(poses[:, :2].copy(), times, partial=False, marked=marked)
+
+
+class CurvedCheckAndReset(CheckAndReset):
+    """Check and reset for a ``car`` or ``reeds-shepp`` robot (module docstring)."""
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, config: CheckResetConfig | None = None,
+                 rng: np.random.Generator | None = None):
+        config = config if config is not None else CheckResetConfig()
+        if config.planning != "xy":
+            raise ConfigError("planning", f"a {scenario.robot_model} robot plans in (x, y, heading) only; "
+                              "use planning 'xy'")
+        rng = rng or np.random.default_rng()
+        stats = PolicyStats()
+        replanner = CurvedReplanner(scenario, planner, rng, stats, cells_per_unit=config.cells_per_unit)
+        super().__init__(scenario, planner, config, rng, replanner=replanner)
+        self.stats = stats  # the replanner's counters are the policy's
+        self.model = scenario.motion_model
+        self.heading = float(scenario.start_heading)
+        self._poses: NDArray[np.float64] | None = None
+        self._fallback_heading = self.heading
+
+    def act(self, t: float, robot_xy: NDArray, sensor) -> NDArray:
+        """``(x, y, heading)`` at ``t + dt``."""
+        self.replanner.heading = self.heading
+        nxt = np.asarray(super().act(t, robot_xy, sensor), dtype=float)
+        if self._plan is None:  # the fallback moved it
+            self.heading = self._fallback_heading
+        else:
+            p = self._plan
+            i = int(np.searchsorted(p.times, t + self.scenario.dt - 1e-9))
+            if self._poses is not None and i < len(self._poses) and np.allclose(self._poses[i, :2], nxt):
+                self.heading = float(self._poses[i, 2])
+        return np.array([nxt[0], nxt[1], self.heading])
+
+    def _adopt(self, t: float, plan: Plan) -> None:
+        super()._adopt(t, plan)
+        self._poses = self.replanner.last_poses
+
+    def _avoid_check(self, t: float, robot: NDArray) -> bool:
+        return False  # no retimed plans (module docstring)
+
+    def _fallback(self, t: float, robot: NDArray) -> NDArray:
+        end, heading, safe = curved_fallback_step(t, robot, self.heading, self.belief, self.scenario, self._goal)
+        self._fallback_heading = heading
+        if not safe:
+            self.stats.unsafe_steps += 1
+        return end
+
+
+def arc_end(x: float, y: float, h: float, length: float, curvature: float) -> tuple[float, float, float]:
+    """The pose after ``length`` (negative: in reverse) along an arc of ``curvature`` from ``(x, y, h)``."""
+    if abs(curvature) < 1e-12:
+        return x + length * math.cos(h), y + length * math.sin(h), h
+    h1 = h + curvature * length
+    return (x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1)
+
+
+def curved_fallback_step(t: float, robot: NDArray, heading: float, belief: Belief, scenario: Scenario,
+                         goal: NDArray) -> tuple[NDArray[np.float64], float, bool]:
+    """``(end, heading, safe)``: stand still, or one step (or half a step) along the tightest turn either
+    way or straight, forward (and backward for Reeds-Shepp); as ``fallback.fallback_step`` the safe
+    candidate nearest the goal, else the valid one farthest from every footprint."""
+    sc = scenario
+    step = sc.robot_speed * sc.dt
+    k = 1.0 / sc.turning_radius
+    lengths = [step, 0.5 * step] + ([-step, -0.5 * step] if sc.robot_model == "reeds-shepp" else [])
+    poses = [(float(robot[0]), float(robot[1]), heading)]
+    poses += [arc_end(robot[0], robot[1], heading, L, c) for L in lengths for c in (-k, 0.0, k)]
+    cand = np.array([p[:2] for p in poses])
+    here = np.broadcast_to(robot, cand.shape)
+    ok = ~segments_hit_static(np.ascontiguousarray(here), cand, sc.robot_radius, sc.blocked)
+    lo, hi = sc.robot_radius, np.array([sc.width, sc.height]) - sc.robot_radius
+    ok &= np.all((cand >= lo - 1e-9) & (cand <= hi + 1e-9), axis=1)
+    ok[0] = True  # standing still is always a motion it may make
+    safe = ok & belief.segments_clear(here, cand, t, t + sc.dt)
+    if belief.unseen is not None:
+        safe[safe] = belief.standable(cand[safe])
+    if safe.any():
+        idx = np.flatnonzero(safe)
+        best = int(idx[np.argmin(np.hypot(*(cand[idx] - goal).T), axis=0)])
+        return cand[best].copy(), poses[best][2], True
+    idx = np.flatnonzero(ok)
+    clear = belief.clearance(cand[idx], t + sc.dt)
+    best = int(idx[np.argmax(clear)])
+    return cand[best].copy(), poses[best][2], False
