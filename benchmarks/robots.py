@@ -1,4 +1,4 @@
-"""A car and a Reeds-Shepp car beside the disc robot, seed by seed, in one run (issue 19).
+"""A car, a Reeds-Shepp car or a differential drive beside the disc robot, seed by seed, in one run (issue 19).
 
     python benchmarks/robots.py --preset paper --robot car --seeds 100:120 --turning-radius 5
 
@@ -22,15 +22,17 @@ from ompl_checkreset.kinematics import violations
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--preset", default="paper")
-    ap.add_argument("--robot", default="car", choices=["car", "reeds-shepp"])
+    ap.add_argument("--robot", default="car", choices=["car", "reeds-shepp", "diff-drive"])
     ap.add_argument("--turning-radius", type=float, default=5.0)
+    ap.add_argument("--max-turn-rate", type=float, default=1.0)
     ap.add_argument("--seeds", default="100:110", help="A:B, seeds A to B - 1")
     args = ap.parse_args()
     a, b = (int(x) for x in args.seeds.split(":"))
     rows = []
     print("seed reached collisions cornered checks/disc path/disc replan_p50_ms violations")
     for seed in range(a, b):
-        sc = ocr.preset(args.preset, seed=seed, robot_model=args.robot, turning_radius=args.turning_radius)
+        sc = ocr.preset(args.preset, seed=seed, robot_model=args.robot, turning_radius=args.turning_radius,
+                        max_turn_rate=args.max_turn_rate)
         r = ocr.run_episode(sc)
         d = ocr.run_episode(ocr.preset(args.preset, seed=seed))
         bad = violations(sc.motion_model, np.column_stack([r.trace.robot, r.trace.robot_heading]), sc.dt)
@@ -39,7 +41,8 @@ def main() -> None:
         rows.append(row)
         print(seed, *(f"{v:.3f}" if isinstance(v, float) else v for v in row), flush=True)
     x = np.array(rows, dtype=float)
-    print(f"\n{args.preset}, {args.robot} R={args.turning_radius:g}, {len(x)} seeds: reached {int(x[:, 0].sum())}/"
+    what = f"W={args.max_turn_rate:g}" if args.robot == "diff-drive" else f"R={args.turning_radius:g}"
+    print(f"\n{args.preset}, {args.robot} {what}, {len(x)} seeds: reached {int(x[:, 0].sum())}/"
           f"{len(x)}, collisions {int(x[:, 1].sum())} (episodes with cornered steps: {int((x[:, 2] > 0).sum())}), "
           f"checks / disc median {np.median(x[:, 3]):.2f}, path / disc median {np.median(x[:, 4]):.3f} "
           f"(max {x[:, 4].max():.3f}), replan p50 median {np.median(x[:, 5]):.1f} ms, "

@@ -99,8 +99,10 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                    help="each obstacle's radius drawn uniformly from [LO, HI], cells")
     p.add_argument("--obstacle-speed-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="each obstacle's speed bound drawn uniformly from [LO, HI]")
-    p.add_argument("--robot", help="robot model: disc (default), car (Dubins, forward only) or reeds-shepp "
-                   "(forward and reverse); docs/robots.md")
+    p.add_argument("--robot", help="robot model: disc (default), car (Dubins, forward only), reeds-shepp "
+                   "(forward and reverse) or diff-drive (turns in place); docs/robots.md")
+    p.add_argument("--max-turn-rate", type=float, metavar="W", help="diff-drive: the turn-rate bound, radians "
+                   "per time unit (default 1)")
     p.add_argument("--turning-radius", type=float, metavar="R", help="car and reeds-shepp: minimum turning "
                    "radius, cells (default 5)")
     p.add_argument("--start-heading", type=float, metavar="THETA", help="the robot's heading at the start, "
@@ -194,6 +196,7 @@ _FIELDS = {
     "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
     "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
     "robot": "robot_model", "turning_radius": "turning_radius", "start_heading": "start_heading",
+    "max_turn_rate": "max_turn_rate",
 }
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
 

@@ -1,6 +1,6 @@
 """Robot models that cannot turn on the spot: their parameters, their curves, and what a step may do.
 
-The groundwork of issue 19 (not yet wired into the check-and-reset loop):
+What the robot models of issue 19 share (the loop: :mod:`ompl_checkreset.policies.curved`):
 
 * :class:`RobotModel`: ``disc`` (today's robot: any direction at up to its
   speed), ``car`` (forward only, a minimum turning radius: Dubins curves),

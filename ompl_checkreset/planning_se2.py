@@ -1,6 +1,6 @@
 """The OMPL bridge for robots with a turning radius: Dubins (``car``) and Reeds-Shepp curves.
 
-Groundwork of issue 19, not yet used by the check-and-reset loop. A disc
+Used by the loop of :mod:`ompl_checkreset.policies.curved`. A disc
 robot at any heading covers the same cells, so the validity of a pose is the
 planning raster's at its position (``validity.ompl_adapter.raster_validity_fn``,
 the (x, y) bridge's rule), and only the curves between poses differ.

@@ -278,6 +278,15 @@ def _record_robot(
             colors=np.tile([color], (steps + 1, 1)),
         ),
     )
+    if trace.robot_heading is not None:
+        # A car, Reeds-Shepp car or differential drive: its heading as an arrow from its centre.
+        length = max(3.0 * trace.robot_radius, 1.5)
+        vec = length * np.column_stack([np.cos(trace.robot_heading), np.sin(trace.robot_heading)])
+        rec.send_columns(
+            f"{at.robot}/heading",
+            indexes=[times, sim],
+            columns=rr.Arrows2D.columns(origins=trace.robot, vectors=vec, colors=np.tile([color], (steps + 1, 1))),
+        )
     if steps:
         # One two-point strip per step; the view shows their history.
         segs = np.stack([trace.robot[:-1], trace.robot[1:]], axis=1).reshape(-1, 2)

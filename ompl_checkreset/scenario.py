@@ -86,9 +86,10 @@ class Scenario:
         obstacle_radii, obstacle_speeds: optional lists, one value per
             obstacle (take precedence over the ranges).
         robot_model: how the robot may move: ``"disc"`` (any direction), ``"car"``
-            (forward only, Dubins curves of ``turning_radius``) or
-            ``"reeds-shepp"`` (forward and reverse); ``"diff-drive"`` is not built
-            yet (:mod:`ompl_checkreset.kinematics`).
+            (forward only, Dubins curves of ``turning_radius``), ``"reeds-shepp"``
+            (forward and reverse) or ``"diff-drive"`` (forward, turning at most
+            ``max_turn_rate``, in place too) (:mod:`ompl_checkreset.kinematics`,
+            docs/robots.md).
         turning_radius: the car models' minimum turning radius, cells.
         max_turn_rate: the diff-drive's angular speed bound, radians per time unit.
         start_heading: the robot's heading at the start, radians from +x.
@@ -243,16 +244,13 @@ class Scenario:
 
     def _check_robot_model(self) -> None:
         """The robot's motion model (ompl_checkreset.kinematics): what is built so far."""
-        from ompl_checkreset.kinematics import CURVED, RobotModel
+        from ompl_checkreset.kinematics import RobotModel
 
         RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)  # its own field errors
         v = self.start_heading
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise ConfigError("start_heading", f"must be a finite number (radians), got {quote(v)}")
         object.__setattr__(self, "start_heading", float(v))
-        if self.robot_model not in ("disc", *CURVED):
-            raise ConfigError("robot_model", f"{self.robot_model} is not built yet (issue 19); use one of "
-                              f"disc, {', '.join(CURVED)}")
         if self.robot_model != "disc" and self.robots is not None:
             raise ConfigError("robot_model", f"a fleet of {self.robot_model} robots is not built yet; "
                               "fleets are of disc robots")

@@ -26,14 +26,14 @@ from ompl_checkreset.trace import Trace
 def _world(kind: str, seed: int, **kw):
     return ocr.preset("dense", name=f"{kind}-world", width=60, height=60, goal=(55.0, 50.0), start=(5.0, 5.0),
                       obstacle_count=12, obstacle_speed=0.3, robot_model=kind, turning_radius=4.0,
-                      start_heading=math.pi / 2, seed=seed, max_steps=600, **kw)
+                      max_turn_rate=0.4, start_heading=math.pi / 2, seed=seed, max_steps=600, **kw)
 
 
 def _poses(trace: Trace) -> np.ndarray:
     return np.column_stack([trace.robot, trace.robot_heading])
 
 
-@pytest.mark.parametrize("kind", ["car", "reeds-shepp"])
+@pytest.mark.parametrize("kind", ["car", "reeds-shepp", "diff-drive"])
 @pytest.mark.parametrize("seed", [0, 1])
 def test_curved_robots_arrive_safely_within_their_model(kind, seed):
     sc = _world(kind, seed)
@@ -44,8 +44,9 @@ def test_curved_robots_arrive_safely_within_their_model(kind, seed):
     assert tr.robot_heading is not None and tr.robot_heading.shape == (len(tr.time),)
     assert tr.robot_heading[0] == pytest.approx(math.pi / 2)
     assert violations(sc.motion_model, _poses(tr), sc.dt) == []
-    # It planned with the robot's own default planner (single-tree: RRT).
-    assert res.planner == "RRT"
+    # It planned with the robot's own default planner (single-tree RRT for curves; GridSearch's (x, y)
+    # paths for the differential drive, which turns in place).
+    assert res.planner == ("GridSearch" if kind == "diff-drive" else "RRT")
 
 
 def test_a_car_is_deterministic_by_seed_and_its_heading_survives_a_trace_file(tmp_path):
@@ -75,6 +76,17 @@ def test_a_car_never_moves_sideways_even_without_a_plan():
     assert violations(sc.motion_model, _poses(res.trace), sc.dt) == []
 
 
+def test_a_differential_drive_turns_in_place_within_its_rate():
+    # Start facing away from the goal: the first steps turn on the spot, no faster than the bound.
+    sc = _world("diff-drive", 0).replace(start_heading=-2.5)
+    tr = ocr.run_episode(sc.replace(max_steps=40)).trace
+    moved = np.hypot(*np.diff(tr.robot, axis=0).T)
+    turned = np.abs((np.diff(tr.robot_heading) + np.pi) % (2 * np.pi) - np.pi)
+    assert moved[0] == 0 and turned[0] > 0.3
+    assert turned.max() <= 0.4 * sc.dt + 1e-9
+    assert violations(sc.motion_model, _poses(tr), sc.dt) == []
+
+
 @settings(max_examples=60, deadline=None)
 @given(h=st.floats(-math.pi, math.pi), length=st.floats(-1.0, 1.0), turn=st.sampled_from([-1, 0, 1]),
        radius=st.floats(1.0, 10.0))
@@ -89,7 +101,7 @@ def test_the_fallback_arcs_are_motions_of_the_model(h, length, turn, radius):
 
 @pytest.mark.parametrize(("kwargs", "field"), [
     ({"robot_model": "tank"}, "robot"),
-    ({"robot_model": "diff-drive"}, "robot_model"),
+    ({"robot_model": "diff-drive", "max_turn_rate": 0.0}, "max_turn_rate"),
     ({"robot_model": "car", "turning_radius": -1.0}, "turning_radius"),
     ({"robot_model": "car", "start_heading": math.nan}, "start_heading"),
     ({"robot_model": "car", "robots": [((1.0, 1.0), (90.0, 90.0)), ((1.0, 90.0), (90.0, 1.0))]}, "robot_model"),
@@ -103,3 +115,13 @@ def test_what_a_car_cannot_run_is_refused():
     config_error("planner", ocr.run_episode, sc, "RRTConnect")  # bidirectional: checks curves backwards
     config_error("planning", ocr.run_episode, sc, policy_config=CheckResetConfig(planning="space-time"))
     config_error("policy", ocr.run_episode, sc, policy="plan-once")
+
+
+def test_a_recording_draws_the_heading(tmp_path):
+    from rerun.chunk import RrdReader
+
+    res = ocr.run_episode(_world("car", 0).replace(max_steps=30))
+    path = tmp_path / "car.rrd"
+    ocr.write_rrd(res, str(path))
+    rows = {c.entity_path: c.num_rows for c in RrdReader(str(path)).stream() if not c.is_static}
+    assert rows.get("/world/robot/heading", 0) == res.trace.steps + 1, sorted(rows)

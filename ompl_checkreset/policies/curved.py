@@ -1,4 +1,4 @@
-"""Check and reset for robots with a turning radius: a car (Dubins) and a Reeds-Shepp car.
+"""Check and reset for robots that cannot move sideways: a car, a Reeds-Shepp car, a differential drive.
 
 The loop is :class:`~ompl_checkreset.policies.check_and_reset.CheckAndReset`
 unchanged in what matters for safety: the same belief, the same footprint
@@ -18,10 +18,13 @@ be:
   and R = 5), which is the only departure from the curve, and a chord of an
   arc is a motion the car may make in the limit (``kinematics.violations``
   accepts it).
+* :class:`DiffDriveReplanner` plans (x, y) paths as the disc does and turns
+  in place at their vertices at the turn-rate bound (holds of the timed
+  plan): a unicycle's exact motion.
 * The fallback step stands still or drives one step along an arc of the
-  tightest turn or straight, forward (and, for Reeds-Shepp, backward): never
-  sideways. Standing still is always allowed (the model stops instantly, as
-  the disc robot does).
+  tightest turn or straight, forward (and, for Reeds-Shepp, backward; the
+  differential drive also turns in place): never sideways. Standing still
+  is always allowed (the model stops instantly, as the disc robot does).
 * The alternatives to a check (wait, slow down, detour) are off: a retimed
   plan would put step positions between the curve's samples.
 
@@ -53,8 +56,8 @@ class CurvedReplanner(XYReplanner):
     """Dubins or Reeds-Shepp plans from the robot's pose against the planning raster (module docstring).
 
     ``heading`` is the robot's heading at the next ``plan`` call (the policy
-    keeps it current); ``last_poses`` the poses of the last plan made, one
-    per knot.
+    keeps it current); ``last_profile`` the heading along the last plan made:
+    ``(times, headings)``, unwrapped, linear in between.
     """
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
@@ -63,7 +66,7 @@ class CurvedReplanner(XYReplanner):
         super().__init__(scenario, planner, rng, stats, cells_per_unit=cells_per_unit)
         self.model = scenario.motion_model
         self.heading = float(scenario.start_heading)
-        self.last_poses: NDArray[np.float64] | None = None
+        self.last_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
              marker: Marker | None = None) -> Plan | None:
@@ -90,13 +93,63 @@ class CurvedReplanner(XYReplanner):
         a, b = poses[:-1, :2], poses[1:, :2]
         if segments_hit_static(a, b, sc.robot_radius, sc.blocked).any():  # the chords the robot drives
             return None
-        self.last_poses = poses
         times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
+        self.last_profile = (times, np.unwrap(poses[:, 2]))
         return Plan(poses[:, :2].copy(), times, partial=False, marked=marked)
 
 
+class DiffDriveReplanner(XYReplanner):
+    """A differential drive's plans: the (x, y) replanner's path (any registry planner: GridSearch by
+    default), driven straight along each segment after turning in place at its start to the segment's
+    direction at the turn-rate bound (a hold of ``ceil(turn / (max_turn_rate dt))`` steps). That is a
+    unicycle's exact motion, and the holds are waits of the timed plan, scanned like any other.
+    ``heading`` and ``last_profile`` as :class:`CurvedReplanner`'s."""
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 *, cells_per_unit: int = 2):
+        super().__init__(scenario, planner, rng, stats, cells_per_unit=cells_per_unit)
+        self.heading = float(scenario.start_heading)
+        self.last_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
+             marker: Marker | None = None) -> Plan | None:
+        sc = self.scenario
+        xy = super().plan(t, robot, belief, effort=effort, marker=marker)
+        if xy is None:
+            return None
+        rate = sc.max_turn_rate * sc.dt
+        knots, times, ht, hh = [xy.knots[0]], [t], [t], [self.heading]
+        clock, heading = t, self.heading
+        for i in range(len(xy.knots) - 1):
+            a, b = xy.knots[i], xy.knots[i + 1]
+            d = b - a
+            if np.hypot(*d) <= 1e-12:
+                continue
+            want = heading + float(wrap_angle(math.atan2(d[1], d[0]) - heading))
+            turn_steps = math.ceil(abs(want - heading) / rate - 1e-9)
+            if turn_steps:
+                clock += turn_steps * sc.dt
+                knots.append(a)  # a hold: turning in place
+                times.append(clock)
+                ht.append(clock)
+                hh.append(want)
+            heading = want
+            clock += xy.times[i + 1] - xy.times[i]
+            knots.append(b)
+            times.append(clock)
+            ht.append(clock)
+            hh.append(heading)
+        self.last_profile = (np.asarray(ht), np.asarray(hh))
+        return Plan(np.asarray(knots, dtype=float), np.asarray(times, dtype=float), partial=False, marked=xy.marked)
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` wrapped to ``[-pi, pi)``."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
 class CurvedCheckAndReset(CheckAndReset):
-    """Check and reset for a ``car`` or ``reeds-shepp`` robot (module docstring)."""
+    """Check and reset for a ``car``, ``reeds-shepp`` or ``diff-drive`` robot (module docstring)."""
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, config: CheckResetConfig | None = None,
                  rng: np.random.Generator | None = None):
@@ -106,12 +159,13 @@ class CurvedCheckAndReset(CheckAndReset):
                               "use planning 'xy'")
         rng = rng or np.random.default_rng()
         stats = PolicyStats()
-        replanner = CurvedReplanner(scenario, planner, rng, stats, cells_per_unit=config.cells_per_unit)
+        kind = DiffDriveReplanner if scenario.robot_model == "diff-drive" else CurvedReplanner
+        replanner = kind(scenario, planner, rng, stats, cells_per_unit=config.cells_per_unit)
         super().__init__(scenario, planner, config, rng, replanner=replanner)
         self.stats = stats  # the replanner's counters are the policy's
         self.model = scenario.motion_model
         self.heading = float(scenario.start_heading)
-        self._poses: NDArray[np.float64] | None = None
+        self._profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._fallback_heading = self.heading
 
     def act(self, t: float, robot_xy: NDArray, sensor) -> NDArray:
@@ -120,16 +174,14 @@ class CurvedCheckAndReset(CheckAndReset):
         nxt = np.asarray(super().act(t, robot_xy, sensor), dtype=float)
         if self._plan is None:  # the fallback moved it
             self.heading = self._fallback_heading
-        else:
-            p = self._plan
-            i = int(np.searchsorted(p.times, t + self.scenario.dt - 1e-9))
-            if self._poses is not None and i < len(self._poses) and np.allclose(self._poses[i, :2], nxt):
-                self.heading = float(self._poses[i, 2])
+        elif self._profile is not None:
+            ht, hh = self._profile
+            self.heading = float(wrap_angle(float(np.interp(t + self.scenario.dt, ht, hh))))
         return np.array([nxt[0], nxt[1], self.heading])
 
     def _adopt(self, t: float, plan: Plan) -> None:
         super()._adopt(t, plan)
-        self._poses = self.replanner.last_poses
+        self._profile = self.replanner.last_profile
 
     def _avoid_check(self, t: float, robot: NDArray) -> bool:
         return False  # no retimed plans (module docstring)
@@ -157,16 +209,24 @@ def curved_fallback_step(t: float, robot: NDArray, heading: float, belief: Belie
     candidate nearest the goal, else the valid one farthest from every footprint."""
     sc = scenario
     step = sc.robot_speed * sc.dt
-    k = 1.0 / sc.turning_radius
-    lengths = [step, 0.5 * step] + ([-step, -0.5 * step] if sc.robot_model == "reeds-shepp" else [])
-    poses = [(float(robot[0]), float(robot[1]), heading)]
-    poses += [arc_end(robot[0], robot[1], heading, L, c) for L in lengths for c in (-k, 0.0, k)]
+    x, y = float(robot[0]), float(robot[1])
+    poses = [(x, y, heading)]
+    if sc.robot_model == "diff-drive":
+        # Turning in place either way at the bound, or driving forward while turning at most that much.
+        rate = sc.max_turn_rate * sc.dt
+        poses += [(x, y, heading - rate), (x, y, heading + rate)]
+        arcs = [(L, c) for L in (step, 0.5 * step) for c in (-rate / L, 0.0, rate / L)]
+    else:
+        k = 1.0 / sc.turning_radius
+        lengths = [step, 0.5 * step] + ([-step, -0.5 * step] if sc.robot_model == "reeds-shepp" else [])
+        arcs = [(L, c) for L in lengths for c in (-k, 0.0, k)]
+    poses += [arc_end(x, y, heading, L, c) for L, c in arcs]
     cand = np.array([p[:2] for p in poses])
     here = np.broadcast_to(robot, cand.shape)
     ok = ~segments_hit_static(np.ascontiguousarray(here), cand, sc.robot_radius, sc.blocked)
     lo, hi = sc.robot_radius, np.array([sc.width, sc.height]) - sc.robot_radius
     ok &= np.all((cand >= lo - 1e-9) & (cand <= hi + 1e-9), axis=1)
-    ok[0] = True  # standing still is always a motion it may make
+    ok[np.all(cand == robot, axis=1)] = True  # standing still (turning or not) is always a motion it may make
     safe = ok & belief.segments_clear(here, cand, t, t + sc.dt)
     if belief.unseen is not None:
         safe[safe] = belief.standable(cand[safe])
