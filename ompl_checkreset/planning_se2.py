@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,7 @@ from ompl_checkreset.planning import SIMPLIFIERS, Budget, PlannerConfig, PlanSta
 from validity.ompl_adapter import raster_validity_fn
 
 SE2_PLANNERS = ("RRT", "KPIECE1", "RRTstar")  # single-tree (module docstring)
+START_ROOM = 1.0  # cells around the start where SE2Problem.exact_free decides
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,10 @@ class SE2Problem:
         start: ``(x, y, heading)``.
         goal: ``(x, y)``; reached within ``goal_tolerance`` cells.
         goal_heading: required heading at the goal (``None``: any), within ``heading_tolerance`` rad.
+        exact_free: an exact test of the robot's disc against the map at ``(x, y)``: within
+            :data:`START_ROOM` cells of the start it decides instead of the raster, whose margin can
+            close the sub-cell a robot stands in beside a wall (a fallback step may end there), so
+            that a plan can still leave it. The loop's scan of the plan still checks the footprints.
     """
 
     blocked: NDArray[np.bool_]
@@ -67,6 +73,7 @@ class SE2Problem:
     goal_tolerance: float = 0.5
     goal_heading: float | None = None
     heading_tolerance: float = 0.3
+    exact_free: Callable[[float, float], bool] | None = None
 
 
 @dataclass(frozen=True)
@@ -104,7 +111,18 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
         bounds.setHigh(i, float(problem.upper[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(lambda s: space.satisfiesBounds(s) and valid_xy((s.getX(), s.getY())))
+    near = problem.exact_free
+
+    (lx, ly), (hx, hy) = problem.lower, problem.upper
+
+    def valid(x: float, y: float) -> bool:
+        if not (lx <= x <= hx and ly <= y <= hy):
+            return False
+        if near is not None and math.hypot(x - sx, y - sy) <= START_ROOM:
+            return bool(near(x, y))
+        return valid_xy((x, y))
+
+    ss.setStateValidityChecker(lambda s: valid(s.getX(), s.getY()))
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())
     start = space.allocState()
@@ -156,6 +174,6 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
     pieces = [sample_curve(space, a, b, ds)[:-1] for a, b in zip(states[:-1], states[1:], strict=True)]
     poses = np.vstack([*pieces, np.asarray(states[-1:], dtype=float)]) if pieces else np.asarray(states)
     # OMPL checked the curves at its resolution; the samples handed on are re-checked here.
-    if not all(valid_xy((x, y)) for x, y, _ in poses):
+    if not all(valid(x, y) for x, y, _ in poses):
         return SE2Plan(PlanStatus.FAILED, empty, time.perf_counter() - t_begin, budget.count[0])
     return SE2Plan(PlanStatus.EXACT, poses, time.perf_counter() - t_begin, budget.count[0])

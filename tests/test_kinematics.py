@@ -168,3 +168,23 @@ def test_planners_that_check_curves_the_other_way_are_refused(name):
         check_se2_planner(name)
     assert e.value.field == "planner" and "RRT" in str(e.value)
     assert name not in SE2_PLANNERS
+
+
+def test_a_start_the_raster_margin_closes_can_still_be_left_with_an_exact_test():
+    # The sub-cell the robot stands in is blocked in the raster (its margin), not in truth: with the exact
+    # test near the start the plan leaves it; without, the start is refused.
+    pr = _walls_problem(start=(5.0, 5.0, 0.0))
+    blocked = pr.blocked.copy()
+    blocked[9:11, 9:11] = True  # the start's sub-cells (k = 2)
+    closed = SE2Problem(blocked, pr.cells_per_unit, pr.lower, pr.upper, pr.start, pr.goal, pr.goal_tolerance)
+    assert solve_se2(closed, RobotModel("car", turning_radius=4.0), PlannerConfig("RRT"), seed=2).status \
+        is PlanStatus.INVALID_START
+    opened = SE2Problem(blocked, pr.cells_per_unit, pr.lower, pr.upper, pr.start, pr.goal, pr.goal_tolerance,
+                        exact_free=lambda x, y: True)
+    res = solve_se2(opened, RobotModel("car", turning_radius=4.0), PlannerConfig("RRT"), seed=2)
+    assert res.status is PlanStatus.EXACT
+    # Only the start's own surroundings are decided by the exact test: every sample farther out is free
+    # in the raster.
+    k = pr.cells_per_unit
+    far = np.hypot(res.poses[:, 0] - 5.0, res.poses[:, 1] - 5.0) > 1.0
+    assert not blocked[(res.poses[far, 1] * k).astype(int), (res.poses[far, 0] * k).astype(int)].any()

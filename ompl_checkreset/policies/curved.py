@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.geometry import segments_hit_static
+from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
 from ompl_checkreset.planning import PlannerConfig, PlanStatus
 from ompl_checkreset.planning_se2 import SE2Problem, check_se2_planner, solve_se2
 from ompl_checkreset.policies.base import PolicyStats
@@ -72,8 +72,10 @@ class CurvedReplanner(XYReplanner):
              marker: Marker | None = None) -> Plan | None:
         sc = self.scenario
         blocked, marked = self.raster(t, robot, belief, False, marker)
+        r, static = sc.robot_radius, sc.blocked
         problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
-                             (float(robot[0]), float(robot[1]), self.heading), tuple(self._goal), sc.goal_tolerance)
+                             (float(robot[0]), float(robot[1]), self.heading), tuple(self._goal), sc.goal_tolerance,
+                             exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
         budget = self.planner.max_iterations * 4 ** min(effort, 3)
         step = sc.robot_speed * sc.dt
         res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
