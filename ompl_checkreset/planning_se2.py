@@ -44,7 +44,7 @@ from ompl_checkreset.planning import SIMPLIFIERS, Budget, PlannerConfig, PlanSta
 from validity.ompl_adapter import raster_validity_fn
 
 SE2_PLANNERS = ("RRT", "KPIECE1", "RRTstar")  # single-tree (module docstring)
-START_ROOM = 1.0  # cells around the start where SE2Problem.exact_free decides
+START_ROOM = 3.0  # cells around the start where SE2Problem.exact_free decides (planning.attach_point's reach)
 
 
 @dataclass(frozen=True)

@@ -125,3 +125,4 @@ def test_a_recording_draws_the_heading(tmp_path):
     ocr.write_rrd(res, str(path))
     rows = {c.entity_path: c.num_rows for c in RrdReader(str(path)).stream() if not c.is_static}
     assert rows.get("/world/robot/heading", 0) == res.trace.steps + 1, sorted(rows)
+

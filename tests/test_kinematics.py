@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.kinematics import RobotModel, arc_lengths, sample_curve, swept_margin, violations, wrap
 from ompl_checkreset.planning import PlannerConfig, PlanStatus
-from ompl_checkreset.planning_se2 import SE2_PLANNERS, SE2Problem, check_se2_planner, solve_se2
+from ompl_checkreset.planning_se2 import SE2_PLANNERS, START_ROOM, SE2Problem, check_se2_planner, solve_se2
 
 coord = st.floats(-20, 20, allow_nan=False)
 angle = st.floats(-math.pi, math.pi, allow_nan=False)
@@ -186,5 +186,5 @@ def test_a_start_the_raster_margin_closes_can_still_be_left_with_an_exact_test()
     # Only the start's own surroundings are decided by the exact test: every sample farther out is free
     # in the raster.
     k = pr.cells_per_unit
-    far = np.hypot(res.poses[:, 0] - 5.0, res.poses[:, 1] - 5.0) > 1.0
+    far = np.hypot(res.poses[:, 0] - 5.0, res.poses[:, 1] - 5.0) > START_ROOM
     assert not blocked[(res.poses[far, 1] * k).astype(int), (res.poses[far, 0] * k).astype(int)].any()

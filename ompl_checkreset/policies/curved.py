@@ -51,6 +51,10 @@ from ompl_checkreset.policies.plans import Marker, Plan
 from ompl_checkreset.policies.replanning import XYReplanner, _seed
 from ompl_checkreset.scenario import Scenario
 
+LOCAL_REACH = 4.0  # turning radii along the grid path: where a local plan's waypoint lies
+LOCAL_TOLERANCE = 1.0  # cells: how near the waypoint a local plan ends
+WINDING = 1.2  # a grid path this many times the straight line: local plans first
+
 
 class CurvedReplanner(XYReplanner):
     """Dubins or Reeds-Shepp plans from the robot's pose against the planning raster (module docstring).
@@ -70,12 +74,57 @@ class CurvedReplanner(XYReplanner):
 
     def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
              marker: Marker | None = None) -> Plan | None:
+        """A plan to the goal; when the curve planner finds none, one to a waypoint along the disc's
+        grid path (GridSearch's, on the same raster) at most :data:`LOCAL_REACH` turning radii ahead, a
+        partial plan: in a maze a curve through the next corridor is easy where one through all of
+        them is not."""
         sc = self.scenario
         blocked, marked = self.raster(t, robot, belief, False, marker)
+        local, winding = self._waypoint(robot, blocked)
+        # Where the way winds (the grid path much longer than the straight line) the local plan first.
+        tries = [(self._goal, sc.goal_tolerance, False)]
+        if local is not None:
+            tries.insert(1 if not winding else 0, (local, LOCAL_TOLERANCE, True))
+        found = next(((out, partial) for goal, tolerance, partial in tries
+                      if (out := self._solve(t, robot, blocked, goal, tolerance, effort)) is not None), None)
+        if found is None:
+            return None
+        (poses, times), partial = found
+        self.last_profile = (times, np.unwrap(poses[:, 2]))
+        return Plan(poses[:, :2].copy(), times, partial=partial, marked=marked)
+
+    def _waypoint(self, robot: NDArray, blocked: NDArray[np.bool_]) -> tuple[NDArray[np.float64] | None, bool]:
+        """The local plan's waypoint on the grid path (``None``: no grid path, or the goal is that near)
+        and whether the path winds (longer than :data:`WINDING` times the straight line)."""
+        from ompl_checkreset.planners.grid_search import plan_on_raster
+
+        path = plan_on_raster(blocked, self.cells_per_unit, robot, self._goal)
+        if path is None:
+            # The robot may stand in a sub-cell the raster's margin closes (beside a wall): the grid path
+            # from the nearest open point around it will do for a waypoint.
+            ring = [robot + d * np.array([math.cos(a), math.sin(a)]) for d in (0.5, 1.0)
+                    for a in np.arange(8) * (math.pi / 4)]
+            path = next((q for p in ring if (q := plan_on_raster(blocked, self.cells_per_unit, p, self._goal))
+                         is not None), None)
+        if path is None:
+            return None, False
+        reach = LOCAL_REACH * self.scenario.turning_radius
+        seg = np.hypot(*np.diff(path, axis=0).T)
+        along = np.concatenate([[0.0], np.cumsum(seg)])
+        winding = bool(along[-1] > WINDING * math.dist(robot, self._goal))
+        if along[-1] <= reach:
+            return None, winding  # the goal itself is that close: the full solve is the local one
+        i = int(np.searchsorted(along, reach)) - 1
+        f = (reach - along[i]) / seg[i]
+        return path[i] + f * (path[i + 1] - path[i]), winding
+
+    def _solve(self, t: float, robot: NDArray, blocked: NDArray[np.bool_], goal: NDArray, tolerance: float,
+               effort: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        sc = self.scenario
         r, static = sc.robot_radius, sc.blocked
         problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
-                             (float(robot[0]), float(robot[1]), self.heading), tuple(self._goal), sc.goal_tolerance,
-                             exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
+                             (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
+                             tolerance, exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
         budget = self.planner.max_iterations * 4 ** min(effort, 3)
         step = sc.robot_speed * sc.dt
         res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
@@ -96,8 +145,7 @@ class CurvedReplanner(XYReplanner):
         if segments_hit_static(a, b, sc.robot_radius, sc.blocked).any():  # the chords the robot drives
             return None
         times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
-        self.last_profile = (times, np.unwrap(poses[:, 2]))
-        return Plan(poses[:, :2].copy(), times, partial=False, marked=marked)
+        return poses, times
 
 
 class DiffDriveReplanner(XYReplanner):
@@ -173,6 +221,11 @@ class CurvedCheckAndReset(CheckAndReset):
     def act(self, t: float, robot_xy: NDArray, sensor) -> NDArray:
         """``(x, y, heading)`` at ``t + dt``."""
         self.replanner.heading = self.heading
+        p = self._plan
+        if p is not None and p.partial and t >= p.times[-1] - 1e-9:
+            # A local plan (to a waypoint) ran out: plan on from here before the loop would check (the
+            # new plan is scanned against the footprints as they are; a conflict still means a check).
+            self._replan(t, np.asarray(robot_xy, dtype=float))
         nxt = np.asarray(super().act(t, robot_xy, sensor), dtype=float)
         if self._plan is None:  # the fallback moved it
             self.heading = self._fallback_heading
