@@ -31,10 +31,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ompl_checkreset.limits import MAX_ESCAPE_HORIZON
 from ompl_checkreset.path import polyline_length, position_at
 from ompl_checkreset.policies.alternatives import CheckAlternatives
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.policies.belief import Belief
+from ompl_checkreset.policies.escape import Escapes
 from ompl_checkreset.policies.fallback import fallback_step
 from ompl_checkreset.policies.peers import PeerCoordinator, PeerPath
 from ompl_checkreset.policies.plans import Plan, Replanner, delayed
@@ -48,6 +50,10 @@ log = logging.getLogger(__name__)
 _EPS = 1e-9
 
 PLANNING_MODES = ("xy", "space-time")
+ESCAPE_MODES = ("auto", "on", "off")
+# "auto" tests escapes only with at least this many free cells per obstacle (the maze and rooms presets
+# have about 1 000 each; a 64 x 48 arena with 50 obstacles, 58).
+ESCAPE_AREA_PER_OBSTACLE = 200.0
 
 # A plan made around other robots is revisited this many steps later (they have moved by then).
 PEER_REVISIT_STEPS = 10
@@ -57,7 +63,7 @@ DETOUR_RATIO = 1.05
 # The motion resolution of the default planner config (for a loop built without a PlannerConfig).
 _DEFAULT_RESOLUTION = 0.25
 
-__all__ = ["DETOUR_RATIO", "PLANNING_MODES", "CheckAndReset", "CheckResetConfig", "PeerPath"]
+__all__ = ["DETOUR_RATIO", "ESCAPE_MODES", "PLANNING_MODES", "CheckAndReset", "CheckResetConfig", "PeerPath"]
 
 
 @dataclass(frozen=True)
@@ -71,7 +77,8 @@ class CheckResetConfig:
     * the Kalman warning (``triggers``): ``kalman``, ``warning_horizon``,
       ``warning_distance``, ``min_check_interval``;
     * the fallback step: ``fallback_directions``;
-    * the fleet's give-way: ``max_yield_wait``.
+    * the fleet's give-way: ``max_yield_wait``;
+    * escapes (:mod:`.escape`): ``escape``, ``escape_horizon``.
 
     Attributes:
         horizon: plans avoid footprints inflated to the earliest time the robot
@@ -107,6 +114,15 @@ class CheckResetConfig:
         max_yield_wait: in a fleet, how many steps a robot may delay its
             plan to let a robot it gives way to pass, before it replans
             around it (``ompl_checkreset.fleet``).
+        escape: ``"auto"`` (the default: on in worlds with walls,
+            worst-case footprints and at least ``ESCAPE_AREA_PER_OBSTACLE``
+            free cells per obstacle), ``"on"`` or ``"off"``. On, the robot
+            takes a plan's step only if from its end it could keep clear of
+            every obstacle for ``escape_horizon`` steps with no further
+            check, judged around walls (docs/concepts.md, "Escapes"); when
+            the stale belief denies one it checks, and its fallback prefers
+            steps that keep the deepest escape.
+        escape_horizon: the depth of a full escape, steps.
     """
 
     horizon: float = 0.0
@@ -122,6 +138,8 @@ class CheckResetConfig:
     warning_distance: float = 2.0
     min_check_interval: float = 5.0
     max_yield_wait: int = 8
+    escape: str = "auto"
+    escape_horizon: int = 12
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -134,6 +152,12 @@ class CheckResetConfig:
             raise ConfigError("fallback_directions", f"must be >= 4, got {self.fallback_directions}")
         if self.max_yield_wait < 0:
             raise ConfigError("max_yield_wait", f"must be >= 0 steps, got {self.max_yield_wait}")
+        if self.escape not in ESCAPE_MODES:
+            raise ConfigError("escape", f"must be one of {', '.join(ESCAPE_MODES)}, got {self.escape!r}")
+        if isinstance(self.escape_horizon, bool) or not isinstance(self.escape_horizon, int) or \
+                not 1 <= self.escape_horizon <= MAX_ESCAPE_HORIZON:
+            raise ConfigError("escape_horizon",
+                              f"must be an integer in [1, {MAX_ESCAPE_HORIZON}] steps, got {self.escape_horizon!r}")
         if self.max_retry_steps < 1:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
         if self.planning not in PLANNING_MODES:
@@ -145,6 +169,19 @@ class CheckResetConfig:
                 raise ConfigError(name, f"must be a finite number >= 0, got {getattr(self, name)}")
         if not (0 < self.space_time_horizon < float("inf")):
             raise ConfigError("space_time_horizon", f"must be a finite number > 0, got {self.space_time_horizon}")
+
+
+def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
+    """Whether the loop tests escapes. ``"auto"``: in worlds with walls, worst-case footprints and at least
+    ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle. In open space a faster robot can always get
+    away; risk footprints are not worst-case bounds; in a crowd a full escape is rarely there to hold
+    and the test would turn most steps into flight (docs/concepts.md, "Escapes")."""
+    if config.escape != "auto":
+        return config.escape == "on"
+    sc = scenario
+    if not sc.blocked.any() or sc.footprint == "risk":
+        return False
+    return float((~sc.blocked).sum()) >= ESCAPE_AREA_PER_OBSTACLE * max(1, sc.obstacle_count)
 
 
 def default_replanner(scenario: Scenario, planner, config: CheckResetConfig, rng: np.random.Generator,
@@ -203,6 +240,7 @@ class CheckAndReset:
         self.alternatives = CheckAlternatives(sc.dt, sc.robot_speed, sc.goal, check_cost,
                                               variable_speed=config.variable_speed, detour=detour)
         self.warning: KalmanWarning | None = None  # built at the survey (it needs the obstacle count)
+        self.escapes = Escapes(sc, config.cells_per_unit, config.escape_horizon) if escapes_on(config, sc) else None
         self.check_every_step = check_every_step
         self._goal = np.asarray(sc.goal, dtype=float)
         self._plan: Plan | None = None
@@ -212,6 +250,7 @@ class CheckAndReset:
         self._revisit_at = np.inf  # when to look for a shorter plan than one made around other robots
         self._marked_peers = 0  # other robots marked where they are in the latest planning raster
         self._last_unsafe = -np.inf
+        self._last_short = -np.inf
 
     # -- what the runner and the fleet see ------------------------------------
 
@@ -367,7 +406,19 @@ class CheckAndReset:
             return False
         if t >= self._revisit_at - _EPS:
             self._revisit(t, robot)
-        return not self.peers or self.peers.clear(t, *self._plan.remaining(t, robot)) or self._give_way(t, robot)
+        if self.peers and not (self.peers.clear(t, *self._plan.remaining(t, robot)) or self._give_way(t, robot)):
+            return False
+        return self._escape_held(t)
+
+    def _escape_held(self, t: float) -> bool:
+        """Whether the end of the plan's next step holds a full escape (always, without escapes)."""
+        if self.escapes is None:
+            return True
+        end = position_at(self._plan.knots, self._plan.times, t + self.scenario.dt)
+        if self.escapes.depths(self.belief, end[None, :], t + self.scenario.dt)[0]:
+            return True
+        self.stats.count("no-escape")
+        return False
 
     def _avoid_check(self, t: float, robot: NDArray) -> bool:
         """Before a check: take an alternative that needs none if it costs less (:mod:`.alternatives`)."""
@@ -429,8 +480,16 @@ class CheckAndReset:
 
     def _fallback(self, t: float, robot: NDArray) -> NDArray:
         peer_clear = (lambda end: self.peers.step_clear(t, robot, end)) if self.peers else None
-        end, safe = fallback_step(t, robot, self.belief, self.scenario, self.config.fallback_directions,
-                                  self._goal, peer_clear)
+        end, safe, escape = fallback_step(t, robot, self.belief, self.scenario, self.config.fallback_directions,
+                                          self._goal, peer_clear, self.escapes)
+        if escape is not None and escape.depth < escape.horizon:
+            # Said before the fact: the robot can still keep clear for ``depth`` steps, no longer
+            # guaranteed unless a check shows more room.
+            report = log.debug if self._last_short == t - self.scenario.dt else log.warning
+            report("t=%g: no step keeps a full escape; the deepest kept is %d of %d steps", t, escape.depth,
+                   escape.horizon)
+            self._last_short = t
+            self.stats.count("short-escape")
         if not safe:
             # Warn once per streak of such steps, not every step.
             report = log.debug if self._last_unsafe == t - self.scenario.dt else log.warning
