@@ -25,6 +25,10 @@ if str(TESTS_DIR) not in sys.path:
 # (test files marked with @pytest.mark.slow themselves need no entry): long statistical tests (many seeds,
 # reference comparisons) and long end-to-end runs.
 SLOW: dict[str, str] = {
+    "tests/test_escape.py::test_a_corridor_entered_from_both_ends_corners_the_old_loop_not_the_new":
+        "two corridor episodes per planner, 20 to 30 s",
+    "tests/test_escape.py::test_no_cornered_step_when_the_start_holds_a_full_escape":
+        "five small maze episodes with escapes, about 2 min",
     "tests/test_space_time.py::test_fifty_seeds_of_paper_and_dense_are_collision_free_in_both_modes":
         "200 episodes (50 seeds x paper, dense x both planning modes), about 2 min of 2 cores",
     "tests/test_sensor_range.py::test_line_of_sight_never_leaves_the_robot_without_a_safe_move":

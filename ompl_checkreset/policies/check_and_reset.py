@@ -26,6 +26,7 @@ alternatives to a check (:mod:`.alternatives`), the fallback step
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,8 +116,9 @@ class CheckResetConfig:
             plan to let a robot it gives way to pass, before it replans
             around it (``ompl_checkreset.fleet``).
         escape: ``"auto"`` (the default: on in worlds with walls,
-            worst-case footprints and at least ``ESCAPE_AREA_PER_OBSTACLE``
-            free cells per obstacle), ``"on"`` or ``"off"``. On, the robot
+            worst-case footprints, an unlimited sensor and at least
+            ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle), ``"on"``
+            or ``"off"``. On, the robot
             takes a plan's step only if from its end it could keep clear of
             every obstacle for ``escape_horizon`` steps with no further
             check, judged around walls (docs/concepts.md, "Escapes"); when
@@ -172,14 +174,15 @@ class CheckResetConfig:
 
 
 def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
-    """Whether the loop tests escapes. ``"auto"``: in worlds with walls, worst-case footprints and at least
-    ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle. In open space a faster robot can always get
-    away; risk footprints are not worst-case bounds; in a crowd a full escape is rarely there to hold
-    and the test would turn most steps into flight (docs/concepts.md, "Escapes")."""
+    """Whether the loop tests escapes. ``"auto"``: in worlds with walls, worst-case footprints, an unlimited
+    sensor and at least ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle. In open space a faster robot
+    can always get away; risk footprints are not worst-case bounds; in a crowd, or with never-seen
+    obstacles possibly behind every hidden cell, a full escape is rarely there to hold and the test would
+    turn most steps into flight (docs/concepts.md, "Escapes")."""
     if config.escape != "auto":
         return config.escape == "on"
     sc = scenario
-    if not sc.blocked.any() or sc.footprint == "risk":
+    if not sc.blocked.any() or sc.footprint == "risk" or math.isfinite(sc.sensor_range):
         return False
     return float((~sc.blocked).sum()) >= ESCAPE_AREA_PER_OBSTACLE * max(1, sc.obstacle_count)
 
@@ -397,7 +400,8 @@ class CheckAndReset:
         self._conflict_time = -np.inf if p is None else self.belief.conflict_of(p.knots, p.times, partial=False)
 
     def _safe_for_step(self, t: float) -> bool:
-        return plan_allows_step(self._plan, self._conflict_time, t, self.scenario.dt, self.belief)
+        return plan_allows_step(self._plan, self._conflict_time, t, self.scenario.dt, self.belief,
+                                stand=self.escapes is None)
 
     def _go(self, t: float, robot: NDArray) -> bool:
         """Whether the plan's next step can be taken: safe from every footprint and, in a fleet, clear of

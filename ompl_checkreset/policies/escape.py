@@ -111,6 +111,7 @@ class Escapes:
         self.first_offsets = [(dy, dx) for dy in range(-r - 1, r + 2) for dx in range(-r - 1, r + 2)]
         self.arrivals: ObstacleArrival | None = None
         self._synced: object = None
+        self._unseen: NDArray[np.float64] | None = None  # the never-seen region's raster at the last sync
         self.passes = 0  # backward passes computed (cost, for benchmarks)
 
     # -- the belief as arrival bounds -----------------------------------------
@@ -123,7 +124,14 @@ class Escapes:
         if self.arrivals is None:
             self.arrivals = ObstacleArrival(sc.blocked, self.k, belief.speeds, belief.radii + sc.robot_radius)
         ids = belief.seen_ids
+        first = ids[~np.isfinite(self.arrivals.seen_at[ids])]
+        if len(first) and self._unseen is not None:
+            # Seen for the first time: until now the never-seen region bounded it, and that bound holds
+            # too; start from it so that the bound never drops.
+            self.arrivals.arrival[first] = np.maximum(self.arrivals.arrival[first], self._unseen)
         self.arrivals.sight(ids, belief.known.centers, belief.known.seen_at)
+        u = belief.unseen
+        self._unseen = u.arrival if u is not None and u.active else None
         self._synced = belief.last_seen
 
     def _raster(self, belief: Belief, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:

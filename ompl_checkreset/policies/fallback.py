@@ -74,7 +74,8 @@ def fallback_step(
         # The arrival bounds around walls prove some motions the Euclidean footprints do not.
         more = np.flatnonzero(ok & ~safe)
         safe[more] = escapes.segments_clear(belief, here[more], cand[more], t, t + sc.dt)
-    if belief.unseen is not None:
+    if belief.unseen is not None and escapes is None:
+        # With escapes the escape test, which bounds hidden obstacles too, takes this rule's place.
         safe[safe] = belief.standable(cand[safe])
     if peer_step_clear is not None:
         clear_of_peers = np.array([peer_step_clear(c) for c in cand])

@@ -23,13 +23,16 @@ from ompl_checkreset.sensor import Observation
 _EPS = 1e-9
 
 
-def plan_allows_step(plan: Plan | None, conflict_time: float, t: float, dt: float, belief: Belief) -> bool:
+def plan_allows_step(plan: Plan | None, conflict_time: float, t: float, dt: float, belief: Belief,
+                     stand: bool = True) -> bool:
     """The footprint rule: whether the plan's step over ``[t, t + dt]`` may be taken.
 
     ``conflict_time`` is the plan's first conflict with the belief
     (:meth:`Belief.conflict_of`, computed once per plan and observation).
     A plan that ends short of the goal ends here (check and plan on). With
-    line of sight the robot only steps where it could stand after a check.
+    line of sight the robot only steps where it could stand after a check,
+    unless ``stand`` is false (the escape test, which also bounds what is
+    hidden, takes that rule's place: docs/concepts.md, "Escapes").
     """
     if plan is None:
         return False
@@ -37,7 +40,7 @@ def plan_allows_step(plan: Plan | None, conflict_time: float, t: float, dt: floa
         return False
     if not conflict_time > t + dt + _EPS:
         return False
-    if belief.stand_reach is None:
+    if belief.stand_reach is None or not stand:
         return True
     return bool(belief.standable(position_at(plan.knots, plan.times, t + dt)[None, :])[0])
 

@@ -1,0 +1,104 @@
+"""Corridors (issue 21): mazes and rooms at several widths and obstacle speeds, with and without escapes.
+
+Every configuration runs the same seeds with ``escape="off"`` (the one-step loop) and ``escape="auto"``
+(the default: escapes in these worlds with an unlimited sensor, none with line of sight) side by side,
+and reports collisions, cornered steps (no provably safe step), how many arrived within a step limit
+of ``--limit`` times the static shortest path (8-connected cell distance at the robot's speed), checks, and the median
+arrival over the straight line and over the static shortest path.
+
+    python benchmarks/corridors.py --seeds 7000:7010 --kinds maze --widths 7 --speeds 0.5
+    python benchmarks/corridors.py --seeds 7000:7004 --kinds maze rooms --widths 5 7 --speeds 0.3 0.9 --los both
+
+Seeds default to 7000 and up (the escape test was tuned on maze seeds 90020 and small 61-cell mazes,
+map seed 1): the map seed is the episode seed. Episodes take 10 to 60 s each on a loaded machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import statistics
+import time
+
+import numpy as np
+
+import ompl_checkreset as ocr
+from ompl_checkreset import maps
+from ompl_checkreset.baselines.distance_propagation import distance_field
+from ompl_checkreset.policies.check_and_reset import CheckResetConfig
+
+
+def world(kind: str, width: int, map_seed: int, speed: float, los: bool, seed: int) -> ocr.Scenario:
+    """A maze (corridors ``width`` wide, walls 2) or rooms (doors ``width`` wide) world at the presets' sizes."""
+    if kind == "maze":
+        grid, n, side = maps.maze(121, 121, map_seed, corridor=width, wall=2), 12, 121
+    else:
+        grid, n, side = maps.rooms(160, 160, map_seed, room=40, door=width), 24, 160
+    start, goal = maps.default_endpoints(grid)
+    extra = dict(sensor_range=30.0, line_of_sight=True) if los else {}
+    return ocr.Scenario(name=f"{kind}{width}", width=side, height=side, static_map=grid, start=start, goal=goal,
+                        obstacle_count=n, obstacle_speed=speed, footprint="disc", spawn_clearance=3.0,
+                        seed=seed, max_steps=6000, **extra)
+
+
+def shortest(sc: ocr.Scenario) -> float:
+    """Static shortest path, cells: 8-connected over free cells, from the start's cell to the goal's."""
+    free = ~sc.blocked
+    target = np.zeros_like(free)
+    target[int(sc.goal[1]), int(sc.goal[0])] = True
+    field, _ = distance_field(free, target)
+    return float(field[int(sc.start[1]), int(sc.start[0])])
+
+
+def _median(rows: list[tuple], i: int) -> float:
+    return statistics.median(x[i] for x in rows) if rows else math.nan
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", default="7000:7004")
+    ap.add_argument("--kinds", nargs="+", default=["maze"], choices=["maze", "rooms"])
+    ap.add_argument("--widths", nargs="+", type=int, default=[7])
+    ap.add_argument("--speeds", nargs="+", type=float, default=[0.5])
+    ap.add_argument("--los", choices=["off", "on", "both"], default="off")
+    ap.add_argument("--planner", default="GridSearch")
+    ap.add_argument("--modes", nargs="+", default=["off", "auto"], choices=["off", "on", "auto"],
+                    help="CheckResetConfig.escape values run side by side (auto: the default)")
+    ap.add_argument("--limit", type=float, default=None,
+                    help="step limit over the static shortest path (default 1.5, 3 with line of sight)")
+    args = ap.parse_args(argv)
+    logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
+    a, b = (int(x) for x in args.seeds.split(":"))
+    seeds = range(a, b)
+    los_modes = {"off": [False], "on": [True], "both": [False, True]}[args.los]
+    print(f"planner {args.planner}, seeds {a}:{b} ({len(seeds)} per configuration and mode)")
+    print("kind width speed los escape | n coll cornered reached checks(med) steps/straight steps/shortest wall(s)")
+    for kind in args.kinds:
+        for width in args.widths:
+            for speed in args.speeds:
+                for los in los_modes:
+                    limit = args.limit if args.limit is not None else (3.0 if los else 1.5)
+                    for escape in args.modes:
+                        rows = []
+                        for s in seeds:
+                            sc = world(kind, width, s, speed, los, s)
+                            best = shortest(sc)
+                            sc = sc.replace(max_steps=int(math.ceil(limit * best / (sc.robot_speed * sc.dt))))
+                            t0 = time.perf_counter()
+                            r = ocr.run_episode(sc, planner=args.planner,
+                                                policy_config=CheckResetConfig(escape=escape))
+                            sm = r.summary()
+                            rows.append((r.collisions, sm["unsafe_steps"], r.reached_goal, r.checks,
+                                         sm["steps"] / r.straight_line, sm["steps"] / best,
+                                         time.perf_counter() - t0))
+                        reached = [x for x in rows if x[2]]
+                        print(f"{kind} {width} {speed:g} {'on' if los else 'off'} {escape:>3} | {len(rows)} "
+                              f"{sum(x[0] for x in rows)} {sum(x[1] for x in rows)} {len(reached)}/{len(rows)} "
+                              f"{statistics.median(x[3] for x in rows):g} {_median(reached, 4):.2f} "
+                              f"{_median(reached, 5):.2f} "
+                              f"{sum(x[6] for x in rows):.0f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
