@@ -3,8 +3,9 @@
 Every configuration runs the same seeds with ``escape="off"`` (the one-step loop) and ``escape="auto"``
 (the default: escapes in these worlds with an unlimited sensor, none with line of sight) side by side,
 and reports collisions, cornered steps (no provably safe step), how many arrived within a step limit
-of ``--limit`` times the static shortest path (8-connected cell distance at the robot's speed), checks, and the median
-arrival over the straight line and over the static shortest path.
+of ``--limit`` (3) times the static shortest path (8-connected cell distance at the robot's speed) and
+within 1.5 times it, checks, and the median arrival over the straight line and over the static
+shortest path (an episode that did not arrive counts as infinite).
 
     python benchmarks/corridors.py --seeds 7000:7010 --kinds maze --widths 7 --speeds 0.5
     python benchmarks/corridors.py --seeds 7000:7004 --kinds maze rooms --widths 5 7 --speeds 0.3 0.9 --los both
@@ -20,8 +21,6 @@ import logging
 import math
 import statistics
 import time
-
-import numpy as np
 
 import ompl_checkreset as ocr
 from ompl_checkreset import maps
@@ -43,11 +42,9 @@ def world(kind: str, width: int, map_seed: int, speed: float, los: bool, seed: i
 
 
 def shortest(sc: ocr.Scenario) -> float:
-    """Static shortest path, cells: 8-connected over free cells, from the start's cell to the goal's."""
-    free = ~sc.blocked
-    target = np.zeros_like(free)
-    target[int(sc.goal[1]), int(sc.goal[0])] = True
-    field, _ = distance_field(free, target)
+    """Static shortest path, cells: 8-connected over free cells without cutting corners (the distance
+    propagation baseline's converged field), from the start's cell to the goal's."""
+    field, _ = distance_field(~sc.blocked, [[int(sc.goal[0]), int(sc.goal[1])]])
     return float(field[int(sc.start[1]), int(sc.start[0])])
 
 
@@ -65,20 +62,20 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--planner", default="GridSearch")
     ap.add_argument("--modes", nargs="+", default=["off", "auto"], choices=["off", "on", "auto"],
                     help="CheckResetConfig.escape values run side by side (auto: the default)")
-    ap.add_argument("--limit", type=float, default=None,
-                    help="step limit over the static shortest path (default 1.5, 3 with line of sight)")
+    ap.add_argument("--limit", type=float, default=3.0, help="step limit over the static shortest path")
     args = ap.parse_args(argv)
     logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
     a, b = (int(x) for x in args.seeds.split(":"))
     seeds = range(a, b)
     los_modes = {"off": [False], "on": [True], "both": [False, True]}[args.los]
     print(f"planner {args.planner}, seeds {a}:{b} ({len(seeds)} per configuration and mode)")
-    print("kind width speed los escape | n coll cornered reached checks(med) steps/straight steps/shortest wall(s)")
+    print(f"kind width speed los escape | n coll cornered reached(<= {args.limit:g}x shortest) within-1.5x "
+          "checks(median) | median steps/straight, steps/shortest (inf: not arrived) | wall s")
     for kind in args.kinds:
         for width in args.widths:
             for speed in args.speeds:
                 for los in los_modes:
-                    limit = args.limit if args.limit is not None else (3.0 if los else 1.5)
+                    limit = args.limit
                     for escape in args.modes:
                         rows = []
                         for s in seeds:
@@ -89,14 +86,17 @@ def main(argv: list[str] | None = None) -> None:
                             r = ocr.run_episode(sc, planner=args.planner,
                                                 policy_config=CheckResetConfig(escape=escape))
                             sm = r.summary()
+                            # Arrival over the straight line and the shortest path (inf: not within the limit).
+                            steps = sm["steps"] if r.reached_goal else math.inf
                             rows.append((r.collisions, sm["unsafe_steps"], r.reached_goal, r.checks,
-                                         sm["steps"] / r.straight_line, sm["steps"] / best,
-                                         time.perf_counter() - t0))
+                                         steps / r.straight_line, steps / best, time.perf_counter() - t0))
                         reached = [x for x in rows if x[2]]
+                        within = sum(1 for x in rows if x[5] <= 1.5)
                         print(f"{kind} {width} {speed:g} {'on' if los else 'off'} {escape:>3} | {len(rows)} "
                               f"{sum(x[0] for x in rows)} {sum(x[1] for x in rows)} {len(reached)}/{len(rows)} "
-                              f"{statistics.median(x[3] for x in rows):g} {_median(reached, 4):.2f} "
-                              f"{_median(reached, 5):.2f} "
+                              f"{within}/{len(rows)} "
+                              f"{statistics.median(x[3] for x in rows):g} {_median(rows, 4):.2f} "
+                              f"{_median(rows, 5):.2f} "
                               f"{sum(x[6] for x in rows):.0f}", flush=True)
 
 
