@@ -151,6 +151,13 @@ def corpus() -> dict[str, Callable[[], str]]:
     c["maze-safe-interval-0"] = _episode("maze", planner="SafeInterval", seed=0, map_seed=0, max_steps=300,
                                          config=dict(planning="space-time"), **small_maze)
     c["dense-fleet3-grid-0"] = _fleet("dense", 3, planner="GridSearch", seed=0, max_steps=250)
+    # Escapes (issue 21): "auto" tests them with at least 200 free cells per obstacle (the 41-cell mazes
+    # and 60-cell rooms above have fewer, so they run the one-step loop).
+    for s in (0, 1):
+        c[f"maze-escape-{s}"] = _episode("maze", planner="GridSearch", seed=s, map_seed=s, max_steps=300, width=61,
+                                         height=61, obstacle_count=4)
+    c["rooms-escape-0"] = _episode("rooms", planner="GridSearch", seed=0, map_seed=0, max_steps=300, width=80,
+                                   height=80, obstacle_count=6)
     c["maze-plan-once-0"] = _episode("maze", policy="plan-once", seed=0, max_steps=200, **small_maze)
     c["maze-distance-propagation-0"] = _episode("maze", policy="distance-propagation", seed=0, max_steps=200,
                                                 **small_maze)
