@@ -90,6 +90,8 @@ def test_escape_config_is_validated_and_auto_means_walls_and_room():
     assert escapes_on(auto, ocr.preset("maze")) and escapes_on(auto, ocr.preset("rooms"))
     assert not escapes_on(auto, ocr.preset("default")) and not escapes_on(auto, ocr.preset("dense"))
     assert not escapes_on(auto, ocr.preset("maze", footprint="risk"))
+    assert not escapes_on(auto, ocr.preset("maze", sensor_range=30.0))
+    assert not escapes_on(CheckResetConfig(escape="on"), ocr.preset("maze", robot_model="car"))
 
 
 # -- a corridor entered from both ends ---------------------------------------------------------------------

@@ -174,14 +174,16 @@ class CheckResetConfig:
 
 
 def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
-    """Whether the loop tests escapes. ``"auto"``: in worlds with walls, worst-case footprints, an unlimited
-    sensor and at least ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle. In open space a faster robot
-    can always get away; risk footprints are not worst-case bounds; in a crowd, or with never-seen
-    obstacles possibly behind every hidden cell, a full escape is rarely there to hold and the test would
-    turn most steps into flight (docs/concepts.md, "Escapes")."""
+    """Whether the loop tests escapes: never for a car-like robot; ``"auto"``: in worlds with walls,
+    worst-case footprints, an unlimited sensor and at least ``ESCAPE_AREA_PER_OBSTACLE`` free cells per
+    obstacle. In open space a faster robot can always get away; risk footprints are not worst-case
+    bounds; in a crowd, or with never-seen obstacles possibly behind every hidden cell, a full escape is
+    rarely there to hold and the test would turn most steps into flight (docs/concepts.md, "Escapes")."""
+    sc = scenario
+    if sc.robot_model != "disc":
+        return False  # an escape's moves go in any direction: a disc robot's (a car cannot follow them)
     if config.escape != "auto":
         return config.escape == "on"
-    sc = scenario
     if not sc.blocked.any() or sc.footprint == "risk" or math.isfinite(sc.sensor_range):
         return False
     return float((~sc.blocked).sum()) >= ESCAPE_AREA_PER_OBSTACLE * max(1, sc.obstacle_count)
