@@ -95,6 +95,9 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--obstacles", type=int, help="number of moving obstacles")
     p.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
     p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
+    p.add_argument("--robot-radius", type=float, metavar="R", help="robot disc radius, cells (default 0.5)")
+    p.add_argument("--obstacle-radius", type=float, metavar="R",
+                   help="every obstacle's disc radius, cells (default 0.5)")
     p.add_argument("--obstacle-radius-range", type=float, nargs=2, metavar=("LO", "HI"),
                    help="each obstacle's radius drawn uniformly from [LO, HI], cells")
     p.add_argument("--obstacle-speed-range", type=float, nargs=2, metavar=("LO", "HI"),
@@ -184,7 +187,8 @@ def _build_parser() -> argparse.ArgumentParser:
 # --flag (argparse dest) -> Scenario field; the ranges, --start and --goal are pairs.
 _FIELDS = {
     "seed": "seed", "width": "width", "height": "height", "obstacles": "obstacle_count",
-    "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed", "sensor_range": "sensor_range",
+    "obstacle_speed": "obstacle_speed", "robot_speed": "robot_speed",
+    "robot_radius": "robot_radius", "obstacle_radius": "obstacle_radius", "sensor_range": "sensor_range",
     "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
 }
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")

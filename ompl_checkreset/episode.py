@@ -43,13 +43,15 @@ def planner_config(planner: str | PlannerConfig, refuse_known_crashes: bool = Tr
     return pconf
 
 
-def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig) -> None:
+def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig, cells_per_unit: int | None = None) -> None:
     """Before any simulation: a goal the static map cuts off is bad input (:class:`ConfigError`), not a
-    step-limit run."""
+    step-limit run. The planner's view: its margin (``pconf.margin``) and raster (``cells_per_unit``,
+    ``None``: the loop's default)."""
     if scenario.static_map is not None:
         from ompl_checkreset.maps import check_connected
 
-        check_connected(scenario.blocked, start, goal, scenario.robot_radius, 0.5 * pconf.resolution)
+        check_connected(scenario.blocked, start, goal, scenario.robot_radius, pconf.margin,
+                        cells_per_unit=cells_per_unit)
 
 
 def run_episode(
@@ -83,8 +85,8 @@ def run_episode(
         the metrics, with ``.trace`` holding the arrays per step.
     """
     pconf = planner_config(planner, refuse_known_crashes)
-    check_reachable(scenario, scenario.start, scenario.goal, pconf)
     config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
+    check_reachable(scenario, scenario.start, scenario.goal, pconf, getattr(config, "cells_per_unit", None))
     for w in scenario.warnings():
         log.warning(w)
 

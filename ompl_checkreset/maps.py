@@ -25,7 +25,7 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from ompl_checkreset.errors import ConfigError, as_point, quote, shorten
-from ompl_checkreset.geometry import discs_hit_static, segments_hit_static, static_raster
+from ompl_checkreset.geometry import discs_hit_static
 from ompl_checkreset.limits import (
     MAX_IMAGE_BYTES,
     MAX_MAP_BYTES,
@@ -36,6 +36,7 @@ from ompl_checkreset.limits import (
     QUOTE_PATH_CHARS,
     read_bounded,
 )
+from ompl_checkreset.static_planning import StaticPlanning, passage_rule, static_planning
 
 MOVINGAI_PASSABLE = ".GS"
 MOVINGAI_BLOCKED = "@OTW"
@@ -43,7 +44,6 @@ ROS_MODES = ("trinary", "scale", "raw")
 ROS_REQUIRED = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 MAP_SUFFIXES = (".map", ".yaml", ".yml")
 _SCEN_FIELDS = "bucket, map, map width, map height, start x, start y, goal x, goal y, optimal length"
-_EIGHT = np.ones((3, 3), dtype=bool)
 
 Point = tuple[float, float]
 
@@ -566,8 +566,8 @@ class PlannerDefaults:
     """The planner's defaults that shape the free space it sees in a static map.
 
     Attributes:
-        margin: the static raster's margin, cells: half the default motion-checking
-            step (``PlannerConfig.resolution``), as the check-and-reset loop uses it.
+        margin: the planning margin, cells (``PlannerConfig.margin``: half the default
+            motion-checking step).
         cells_per_unit: sub-cells per cell of the planning raster (``CheckResetConfig.cells_per_unit``).
         attach_reach: how far ``planning.attach_point`` looks for room around a start or goal, cells.
     """
@@ -588,7 +588,7 @@ def planner_defaults() -> PlannerDefaults:
         return next(f.default for f in dataclasses.fields(cls) if f.name == name)
 
     return PlannerDefaults(
-        margin=0.5 * default(PlannerConfig, "resolution"),
+        margin=PlannerConfig().margin,
         cells_per_unit=default(CheckResetConfig, "cells_per_unit"),
         attach_reach=inspect.signature(attach_point).parameters["reach"].default,
     )
@@ -602,15 +602,18 @@ def _defaults(margin: float | None, cells_per_unit: int | None) -> tuple[float, 
 def min_passage_width(
     robot_radius: float = 0.5, margin: float | None = None, cells_per_unit: int | None = None
 ) -> int:
-    """Narrowest straight corridor (whole cells between blocked cells) the planner's raster leaves open.
+    """Narrowest straight corridor of whole cells the planner leaves open: the smallest integer at
+    least ``2 * (robot_radius + margin)`` (``static_planning.passage_rule``; the node lattice holds the
+    centre line of every such corridor). ``margin``: ``None`` for the planner's (:func:`planner_defaults`);
+    ``cells_per_unit`` is accepted for the old signature and does not matter."""
+    margin, _ = _defaults(margin, cells_per_unit)
+    return max(1, math.ceil(passage_rule(robot_radius, margin) - 1e-12))
 
-    ``margin`` and ``cells_per_unit``: ``None`` for the planner's (:func:`planner_defaults`).
-    """
-    margin, cells_per_unit = _defaults(margin, cells_per_unit)
-    reach = robot_radius + margin
-    k = cells_per_unit
-    first = math.ceil(reach * k - 1e-12) / k  # first sub-cell edge at least `reach` from the left wall
-    return max(1, math.ceil(first + 1.0 / k + reach - 1e-12))
+
+def _rule(r: float, margin: float) -> str:
+    """The passage rule in words, for the errors."""
+    return (f"a passage must be at least 2 x (robot radius {r:g} + planning margin {margin:g}) = "
+            f"{passage_rule(r, margin):g} cells wide")
 
 
 def _check_robot(robot_radius: float, margin: float, cells_per_unit: int) -> tuple[float, float, int]:
@@ -620,43 +623,8 @@ def _check_robot(robot_radius: float, margin: float, cells_per_unit: int) -> tup
     return float(robot_radius), float(margin), _int_arg("cells_per_unit", cells_per_unit, 1)
 
 
-def _kept_range(side: int, r: float, k: int) -> tuple[int, int]:
-    """First and last sub-cell along an axis that holds a robot centre in ``[r, side - r]``.
-
-    As the planner maps a state to its sub-cell (``floor(coordinate * k)``, the far
-    edge into the last one); empty (first > last) when the robot does not fit.
-    """
-    return math.floor(r * k), min(math.floor((side - r) * k), side * k - 1)
-
-
-def _planning_free(blocked: NDArray[np.bool_], r: float, margin: float, k: int) -> NDArray[np.bool_]:
-    """Sub-cells where the planner may put the robot's centre: off the static raster, inside the bounds."""
-    h, w = blocked.shape
-    free = ~static_raster(blocked, r, k, margin)
-    # static_raster leaves the border to the planner's bounds [r, side - r]; apply them.
-    (r0, r1), (c0, c1) = _kept_range(h, r, k), _kept_range(w, r, k)
-    free[:r0] = False
-    free[max(r1 + 1, 0) :] = False
-    free[:, :c0] = False
-    free[:, max(c1 + 1, 0) :] = False
-    return free
-
-
-def _sub_index(coord: NDArray | float, side: int, r: float, k: int) -> NDArray[np.int64]:
-    """Sub-cell index of coordinates in ``[r, side - r]``, as the planner maps them."""
-    lo, hi = _kept_range(side, r, k)
-    hi = max(hi, 0)
-    return np.clip(np.floor(np.asarray(coord, dtype=float) * k).astype(np.int64), min(lo, hi), hi)
-
-
-def _label(free: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
-    # 8-connected: OMPL checks a motion at points `resolution` apart, so it cuts
-    # the corner where two free sub-cells touch diagonally (safe: the margin is
-    # half that step); it cannot skip a whole blocked sub-cell.
-    from scipy import ndimage
-
-    labels, n = ndimage.label(free, structure=_EIGHT)
-    return labels, int(n)
+def _planning(blocked: NDArray[np.bool_], r: float, margin: float, k: int) -> StaticPlanning:
+    return static_planning(blocked, r, margin, k)
 
 
 def default_endpoints(
@@ -668,27 +636,41 @@ def default_endpoints(
 ) -> tuple[Point, Point]:
     """Start and goal cell centres near the corners ``(0, 0)`` and ``(width, height)``, connected for the robot.
 
-    Among the components of the planner's free raster that hold at least two
-    free cell centres, the largest (ties: the first in row-major order) is
-    used; the start is its cell centre nearest ``(0, 0)``, the goal its other
-    cell centre nearest ``(width, height)`` (ties: smaller y, then smaller x).
+    Among the components of the planner's node lattice (``static_planning``; a
+    cell centre is a node) that hold at least two free cell centres, the
+    largest (in nodes; ties: the first in row-major order) is used; the start
+    is its cell centre nearest ``(0, 0)``, the goal its other cell centre
+    nearest ``(width, height)`` (ties: smaller y, then smaller x). When no
+    component holds two free cell centres (corridors of even width only), the
+    same rule over every node of the lattice.
     ``margin`` and ``cells_per_unit``: ``None`` for the planner's (:func:`planner_defaults`).
     """
     b = _as_map(blocked)
     r, margin, k = _check_robot(robot_radius, *_defaults(margin, cells_per_unit))
+    sp = _planning(b, r, margin, k)
     h, w = b.shape
-    labels, n = _label(_planning_free(b, r, margin, k))
+    labels, n = sp.node_labels
+    # Cell centre (c + 0.5, r + 0.5) is node (k r + k / 2, k c + k / 2) when k is even; for odd k the
+    # nearest node (a cell centre is then no node; the planner attaches it).
+    half = k // 2
+    cand = labels[half::k, half::k][:h, :w] if k % 2 == 0 else labels[:0, :0]
     xs, ys = np.arange(w) + 0.5, np.arange(h) + 0.5
-    xs, ys = xs[(xs >= r) & (xs <= w - r)], ys[(ys >= r) & (ys <= h - r)]
-    cand = labels[np.ix_(_sub_index(ys, h, r, k), _sub_index(xs, w, r, k))] if xs.size and ys.size else labels[:0, :0]
+    if k % 2:
+        nodes_r = np.clip(np.round(ys * k).astype(np.int64), 0, h * k)
+        nodes_c = np.clip(np.round(xs * k).astype(np.int64), 0, w * k)
+        cand = labels[np.ix_(nodes_r, nodes_c)]
     counts = np.bincount(cand.ravel(), minlength=n + 1)
     counts[0] = 0
+    if n and counts.max() < 2:
+        # No component holds two free cell centres (corridors of even width: their centre lines run
+        # between the centres): any node will do.
+        cand = labels
+        xs, ys = np.arange(labels.shape[1]) / k, np.arange(labels.shape[0]) / k
+        counts = np.bincount(cand.ravel(), minlength=n + 1)
+        counts[0] = 0
     if n == 0 or counts.max() < 2:
         raise ConfigError(
-            "map",
-            f"has no two connected free cell centres for a robot of radius {r:g} (planning margin {margin:g}); "
-            f"passages must be at least {min_passage_width(r, margin, k)} cells wide",
-        )
+            "map", f"has no two connected free points for a robot of radius {r:g}: {_rule(r, margin)}")
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
     best = int(np.argmax(np.where(counts >= 2, sizes, -1)))
     rr, cc = np.nonzero(cand == best)  # row-major: ties go to smaller y, then smaller x
@@ -700,35 +682,6 @@ def default_endpoints(
     return (float(px[s]), float(py[s])), (float(px[g]), float(py[g]))
 
 
-def _components_at(
-    labels: NDArray[np.int32], blocked: NDArray[np.bool_], p: Point, r: float, k: int, reach: float
-) -> set[int]:
-    """Components the planner can start from at ``p``: its sub-cell's, or, when that
-    one is blocked, those of free sub-cells within ``reach`` joined to ``p`` by
-    an exactly valid straight motion (as ``planning.attach_point`` does)."""
-    h, w = blocked.shape
-    row, col = int(_sub_index(p[1], h, r, k)), int(_sub_index(p[0], w, r, k))
-    if labels[row, col]:
-        return {int(labels[row, col])}
-    r0, r1 = max(0, math.floor((p[1] - reach) * k)), min(h * k, math.ceil((p[1] + reach) * k) + 1)
-    c0, c1 = max(0, math.floor((p[0] - reach) * k)), min(w * k, math.ceil((p[0] + reach) * k) + 1)
-    window = labels[r0:r1, c0:c1]
-    cy = (np.arange(r0, r1) + 0.5) / k
-    cx = (np.arange(c0, c1) + 0.5) / k
-    near = (window > 0) & ((cy[:, None] - p[1]) ** 2 + (cx[None, :] - p[0]) ** 2 <= reach**2)
-    ii, jj = np.nonzero(near)
-    if ii.size == 0:
-        return set()
-    # Each free sub-cell's point nearest to p (inside it, and inside the robot's
-    # bounds): the planner attaches along any ray, not only to sub-cell centres.
-    # (A lower edge belongs to its sub-cell under floor(); an upper one to the next.)
-    lo = np.stack([(c0 + jj) / k, (r0 + ii) / k], axis=1)
-    hi = lo + 1.0 / k - 1e-6
-    q = np.clip(np.clip(np.asarray(p, dtype=float), lo, hi), r, np.array([w - r, h - r]))
-    ok = ~segments_hit_static(np.broadcast_to(np.asarray(p), q.shape), q, r, blocked)
-    return {int(v) for v in window[ii[ok], jj[ok]]}
-
-
 def check_connected(
     blocked: NDArray[np.bool_],
     start: ArrayLike,
@@ -738,15 +691,17 @@ def check_connected(
     *,
     cells_per_unit: int | None = None,
     attach_reach: float | None = None,
-) -> None:
+) -> str:
     """Raise :class:`ConfigError` unless the robot can get from ``start`` to ``goal`` through the static map.
 
-    Uses the planner's view: the free sub-cells of ``static_raster(blocked,
-    robot_radius, cells_per_unit, margin)`` inside the bounds ``[r, side - r]``,
-    8-connected. Field ``"start"`` / ``"goal"`` when an endpoint itself is
-    blocked or has no room, ``"map"`` when they are not connected. ``margin``,
-    ``cells_per_unit`` and ``attach_reach`` (how far from an endpoint the planner
-    looks for room): ``None`` for the planner's (:func:`planner_defaults`).
+    Uses the planner's view (:mod:`ompl_checkreset.static_planning`): the
+    sub-cell raster if it connects them, else the node lattice, whose nodes
+    keep ``robot_radius + margin`` from the walls. Field ``"start"`` /
+    ``"goal"`` when an endpoint itself is blocked or has no room, ``"map"``
+    when they are not connected. ``margin``, ``cells_per_unit`` and
+    ``attach_reach`` (how far from an endpoint the planner looks for room):
+    ``None`` for the planner's (:func:`planner_defaults`). Returns the mode the
+    planner will use (``"subcell"`` or ``"lattice"``).
     """
     b = _as_map(blocked)
     r, margin, k = _check_robot(robot_radius, *_defaults(margin, cells_per_unit))
@@ -763,23 +718,28 @@ def check_connected(
         if discs_hit_static([(x, y)], r, b)[0]:
             raise ConfigError(
                 name,
-                f"({x:g}, {y:g}) lies in a blocked cell of the map or too close to one for a robot of radius {r:g}",
+                f"({x:g}, {y:g}) lies in a blocked cell of the map or too close to one: the robot (radius {r:g}) "
+                "does not fit there",
             )
-    labels, _ = _label(_planning_free(b, r, margin, k))
+    sp = _planning(b, r, margin, k)
+    if not b.any():
+        return "subcell"
+    if sp.subcell_components_at(pts["start"], reach) & sp.subcell_components_at(pts["goal"], reach):
+        return "subcell"
     found = {}
     for name, p in pts.items():
-        found[name] = _components_at(labels, b, p, r, k, reach)
+        found[name] = sp.node_components_at(p, reach)
         if not found[name]:
             raise ConfigError(
                 name,
-                f"({p[0]:g}, {p[1]:g}) has no room for the planner: no free planning cell within {reach:g} "
-                f"cells in a straight line (robot radius {r:g}, planning margin {margin:g})",
+                f"({p[0]:g}, {p[1]:g}) has no room for the planner: no point within {reach:g} cells in a straight "
+                f"line keeps robot radius {r:g} + planning margin {margin:g} = {r + margin:g} from the walls",
             )
     if not found["start"] & found["goal"]:
         (sx, sy), (gx, gy) = pts["start"], pts["goal"]
         raise ConfigError(
             "map",
-            f"start ({sx:g}, {sy:g}) and goal ({gx:g}, {gy:g}) are not connected for a robot of radius {r:g} "
-            f"(planning margin {margin:g}); passages narrower than {min_passage_width(r, margin, k)} cells "
-            "are closed to it",
+            f"start ({sx:g}, {sy:g}) and goal ({gx:g}, {gy:g}) are not connected for a robot of radius {r:g}: "
+            f"{_rule(r, margin)}",
         )
+    return "lattice"

@@ -30,6 +30,7 @@ import numbers
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -196,6 +197,9 @@ class PlannerConfig:
             cells of length (>= 0); used by ``"clearance"`` only.
         clearance_scale: clearance, cells, from which on the penalty is zero
             (> 0); used by ``"clearance"`` only.
+
+    ``margin`` (a property, half of ``resolution``) is the planning margin
+    every planning raster and clearance test adds to the robot's radius.
     """
 
     planner: str = DEFAULT_PLANNER
@@ -206,6 +210,12 @@ class PlannerConfig:
     objective: str = "length"
     clearance_weight: float = 1.0
     clearance_scale: float = 20.0
+
+    @property
+    def margin(self) -> float:
+        """The planning margin, cells: half the motion-checking step. A motion whose samples, ``resolution``
+        apart, all keep ``radius + margin`` from the walls keeps ``radius`` between them (docs/concepts.md)."""
+        return 0.5 * self.resolution
 
     def __post_init__(self) -> None:
         spec = planner_spec(self.planner)
@@ -288,6 +298,14 @@ class PlanningProblem:
         segment_ok: exact check of a straight robot motion against the static
             map, used to attach a start or goal that lies in a conservatively
             blocked sub-cell to the nearest free one.
+        static, moving: lattice mode (``static_planning``: the sub-cell raster
+            does not connect the start and the goal): the static map's
+            :class:`~ompl_checkreset.static_planning.StaticPlanning` and the
+            raster's moving part (footprints, other robots; ``blocked`` is it
+            plus the conservative static raster). A state is then valid when
+            its sub-cell is free in ``moving`` and it keeps ``radius + margin``
+            from the walls, exactly; GridSearch searches the node lattice.
+            ``None`` (the default): the sub-cell raster ``blocked`` alone.
     """
 
     blocked: NDArray[np.bool_]
@@ -298,6 +316,12 @@ class PlanningProblem:
     goal: NDArray[np.float64]
     goal_tolerance: float
     segment_ok: Callable[[NDArray, NDArray], bool]
+    static: Any = None
+    moving: NDArray[np.bool_] | None = None
+
+    @property
+    def lattice(self) -> bool:
+        return self.static is not None and self.moving is not None
 
 
 class Budget:
@@ -387,6 +411,8 @@ def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> 
     """
     p = np.asarray(p, dtype=float)
     k = problem.cells_per_unit
+    if problem.lattice:
+        return _attach_exact(problem, p, reach)
     if _roomy(problem.blocked, k, p.reshape(1, 2))[0]:
         return p
     ang = np.arange(32) * (np.pi / 16)
@@ -395,6 +421,25 @@ def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> 
     lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
     pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
     pts = pts[_roomy(problem.blocked, k, pts)]
+    order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
+    for q in pts[order[:64]]:
+        if problem.segment_ok(p, q):
+            return q
+    return None
+
+
+def _attach_exact(problem: PlanningProblem, p: NDArray, reach: float) -> NDArray[np.float64] | None:
+    """Lattice mode: ``p`` if it is a valid state, else the nearest valid point on the rays of
+    :func:`attach_point` that an exactly valid straight motion joins to ``p``."""
+    valid = problem.static.validity_fn(problem.moving)
+    if valid(p):
+        return p
+    ang = np.arange(32) * (np.pi / 16)
+    dist = np.arange(1, int(reach * 8) + 1) / 8.0
+    pts = (p[None, None, :] + dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)[None]).reshape(-1, 2)
+    lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
+    pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
+    pts = pts[[valid(q) for q in pts]] if len(pts) else pts
     order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
     for q in pts[order[:64]]:
         if problem.segment_ok(p, q):
@@ -430,7 +475,8 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
         bounds.setHigh(i, float(problem.upper[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(raster_validity_fn(problem.blocked, problem.cells_per_unit))
+    ss.setStateValidityChecker(problem.static.validity_fn(problem.moving) if problem.lattice else
+                               raster_validity_fn(problem.blocked, problem.cells_per_unit))
     si = ss.getSpaceInformation()
     # OMPL's resolution is a fraction of the space's extent.
     si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())

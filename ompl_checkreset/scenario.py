@@ -56,7 +56,9 @@ class Scenario:
         start, goal: robot start and goal centre ``(x, y)``, cells.
         goal_tolerance: the goal is reached within this distance, cells.
         robot_speed: maximum robot speed, cells per time unit.
-        robot_radius: robot disc radius, cells.
+        robot_radius: robot disc radius, cells (> 0). The planner keeps the robot's centre
+            ``robot_radius + margin`` from the walls (``PlannerConfig.margin``, 0.125 by default),
+            so a passage is open when it is at least ``2 * (robot_radius + margin)`` wide (docs/maps.md).
         obstacle_count: number of moving obstacles.
         obstacle_radius: obstacle disc radius, cells (0.5: a "point" obstacle filling its cell).
         obstacle_speed: obstacles' speed bound (Euclidean), cells per time unit.
@@ -163,7 +165,7 @@ class Scenario:
             if math.isnan(v) or (math.isinf(v) and name != "sensor_range"):
                 raise ConfigError(name, f"must be a finite number, got {quote(v)}")
             fix(name, v)
-        for name in ("robot_speed", "dt", "sensor_range"):
+        for name in ("robot_speed", "dt", "sensor_range", "robot_radius"):
             if getattr(self, name) <= 0:
                 raise ConfigError(name, f"must be > 0, got {getattr(self, name)}")
         if self.dt * self.max_steps > MAX_SIM_TIME:
@@ -260,7 +262,8 @@ class Scenario:
                 f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
             )
         if discs_hit_static([p], r, self.blocked)[0]:
-            raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+            raise ConfigError(name, f"the robot (radius {r:g}) does not fit at ({p[0]:g}, {p[1]:g}): its disc "
+                              "overlaps a static (blocked) cell; move it or make robot_radius smaller")
         return p
 
     def _check_robots(self, robots: Any) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:

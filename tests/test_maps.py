@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import math
 import shutil
 from collections import deque
 from pathlib import Path
@@ -538,21 +539,30 @@ def test_default_endpoints_skip_a_small_pocket():
 
 def test_default_endpoints_on_the_scen_map():
     grid = load_map(DATA / "walls.map")
-    # The bottom part (the larger component); its top free centres are at y = 5.5 (the wall row is y = 7).
-    assert default_endpoints(grid.blocked) == ((0.5, 0.5), (14.5, 5.5))
+    # The top part (rows 0 to 6, the larger component). Cell centres of row 6 are 0.5 from the wall row
+    # (y = 7), less than radius + margin 0.625, except (12.5, 6.5) under the 1-wide gap, the nearest to
+    # the far corner of those that keep it.
+    assert default_endpoints(grid.blocked) == ((0.5, 0.5), (12.5, 6.5))
 
 
 def test_default_endpoints_without_room():
     config_error("map", default_endpoints, np.ones((10, 10), dtype=bool))
     m = np.ones((10, 12), dtype=bool)
-    m[2:4, 1:11] = m[6:8, 1:11] = False  # corridors 2 wide: fine for discs, closed to the planner
-    assert not discs_hit_static([(1.5, 3.0), (10.5, 7.0)], 0.5, m).any()
-    assert "3 cells wide" in str(config_error("map", default_endpoints, m))
+    m[2, 1:11] = m[6, 1:11] = False  # corridors 1 wide: fine for discs, closed to the planner (1 < 1.25)
+    assert not discs_hit_static([(1.5, 2.5), (10.5, 6.5)], 0.5, m).any()
+    assert "= 1.25 cells wide" in str(config_error("map", default_endpoints, m))
+    m[2:4, 1:11] = m[6:8, 1:11] = False  # 2 wide: open along their centre lines (between the cell centres)
+    start, goal = default_endpoints(m)
+    assert start == (2.0, 3.0) and goal == (10.0, 3.0)
+    check_connected(m, start, goal)
     assert default_endpoints(np.zeros((1, 3), dtype=bool)) == ((0.5, 0.5), (2.5, 0.5))
 
 
-@pytest.mark.parametrize("width, radius, ok", [(2, 0.5, False), (3, 0.5, True), (1, 0.25, False), (2, 0.25, True)])
-def test_passage_width(width, radius, ok):
+# A passage of `width` whole cells is open exactly when width >= 2 (radius + margin); margin 0.125.
+@pytest.mark.parametrize("width", [1, 2, 3])
+@pytest.mark.parametrize("slack, ok", [(0.0, True), (1e-3, False), (-0.1, True)])
+def test_passage_width(width, slack, ok):
+    radius = width / 2 - 0.125 + slack
     m = np.zeros((20, 20), dtype=bool)
     m[10, :] = True
     m[10, 8 : 8 + width] = False
@@ -560,8 +570,24 @@ def test_passage_width(width, radius, ok):
     if ok:
         check_connected(*args)
     else:
-        config_error("map", check_connected, *args)
-    assert min_passage_width(radius) == (3 if radius == 0.5 else 2)
+        err = config_error("map", check_connected, *args)
+        assert f"= {2 * (radius + 0.125):g} cells wide" in str(err)
+    assert min_passage_width(radius) == math.ceil(2 * (radius + 0.125) - 1e-12)
+
+
+@pytest.mark.parametrize("width", [1, 2, 3])
+def test_passage_width_of_a_long_corridor(width):
+    """A corridor `width` cells wide and 10 long, between two rooms: open at the rule, closed just above."""
+    m = np.ones((12, 30), dtype=bool)
+    m[1:11, 1:9] = m[1:11, 21:29] = False
+    m[5 : 5 + width, 9:21] = False
+    for slack, ok in ((0.0, True), (1e-3, False)):
+        radius = width / 2 - 0.125 + slack
+        args = (m, (3.5, 3.5), (25.5, 8.5), radius)
+        if ok:
+            check_connected(*args)
+        else:
+            config_error("map", check_connected, *args)
 
 
 def test_check_connected_endpoint_errors():
@@ -604,16 +630,17 @@ def test_planner_defaults_are_the_planners_own():
 
 
 def test_planning_parameters_can_be_given():
-    assert min_passage_width(0.5, 0.125, 2) == min_passage_width() == 3
-    assert min_passage_width(0.5, margin=0.0) == 2
-    # A finer raster opens the 2-wide corridors of test_default_endpoints_without_room.
+    assert min_passage_width(0.5, 0.125, 2) == min_passage_width() == 2
+    assert min_passage_width(0.5, margin=0.0) == 1
+    # Without a margin a 1-wide corridor opens to a robot of radius 0.5 (its centre line keeps 0.5).
     m = np.ones((10, 12), dtype=bool)
-    m[2:8, 1:3] = m[2:4, 1:11] = False
+    m[2:8, 1] = m[2, 1:11] = False
     config_error("map", default_endpoints, m)
-    start, goal = default_endpoints(m, margin=0.0, cells_per_unit=4)
+    start, goal = default_endpoints(m, margin=0.0)
     assert start == (1.5, 2.5) and goal[0] > 8
+    check_connected(m, start, goal, margin=0.0)
     check_connected(m, start, goal, margin=0.0, cells_per_unit=4)
-    config_error("goal", check_connected, m, start, goal)  # no room at the default margin
+    config_error("start", check_connected, m, start, goal)  # no room at the default margin
     # The wall-touching start of test_check_connected_attaches_an_endpoint_touching_a_wall
     # needs the attach step: without its reach it has no room.
     m = np.zeros((10, 10), dtype=bool)
@@ -642,34 +669,71 @@ def test_check_connected_diagonal_contact_counts_as_connected():
     assert all(solve(problem, PlannerConfig("RRTConnect"), seed).ok for seed in (1, 2, 3))
 
 
+def lattice_connected(m: np.ndarray, start, goal, radius: float = 0.5, margin: float = 0.125) -> bool:
+    """An independent model of the planner's lattice: points (j / 2, i / 2) whose disc of radius + margin
+    misses the map (discs_hit_static, one by one) inside [radius, side - radius], 4-connected (a diagonal
+    move needs both orthogonal neighbours, so it adds no connection); an endpoint joins the free points
+    within 3 cells that a straight disc of `radius` reaches."""
+    h, w = m.shape
+    free = np.zeros((2 * h + 1, 2 * w + 1), dtype=bool)
+    padded = np.pad(m, 2)  # the border is the bounds' (radius), the walls get the margin too
+    for i in range(2 * h + 1):
+        for j in range(2 * w + 1):
+            x, y = j / 2, i / 2
+            inside = radius <= x <= w - radius and radius <= y <= h - radius
+            free[i, j] = inside and not discs_hit_static([(x + 2, y + 2)], radius + margin, padded)[0]
+
+    def joined(p):
+        out = []
+        for i, j in np.argwhere(free):
+            q = (j / 2, i / 2)
+            if math.dist(p, q) <= 3.0 and not segments_hit_static(p, q, radius, m)[0]:
+                out.append((int(i), int(j)))
+        return out
+
+    seen = np.zeros_like(free)
+    todo = joined(start)
+    for n in todo:
+        seen[n] = True
+    while todo:
+        i, j = todo.pop()
+        for di, dj in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+            n = (i + di, j + dj)
+            if 0 <= n[0] < free.shape[0] and 0 <= n[1] < free.shape[1] and free[n] and not seen[n]:
+                seen[n] = True
+                todo.append(n)
+    return any(seen[n] for n in joined(goal))
+
+
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32), density=st.sampled_from([0.03, 0.08, 0.15]))
+@given(seed=st.integers(0, 2**32), density=st.sampled_from([0.03, 0.08, 0.15, 0.25]))
 def test_check_connected_agrees_with_an_independent_flood_fill(seed, density):
     rng = np.random.default_rng(seed)
-    m = rng.random((24, 30)) < density
-    free = robot_free(m)
-    cells = np.argwhere(free[1::2, 1::2])  # cell centres whose sub-cell is free
+    m = rng.random((12, 15)) < density
+    cells = np.argwhere(~m)
     if len(cells) < 2:
         return
     a, b = cells[rng.choice(len(cells), 2, replace=False)]
     start, goal = (a[1] + 0.5, a[0] + 0.5), (b[1] + 0.5, b[0] + 0.5)
-    connected = flood(free, sub_cell(start, m))[sub_cell(goal, m)]
+    free = robot_free(m)
+    connected = flood(free, sub_cell(start, m))[sub_cell(goal, m)] or lattice_connected(m, start, goal)
     if connected:
         check_connected(m, start, goal)
     else:
-        config_error("map", check_connected, m, start, goal)
+        with pytest.raises(ConfigError):
+            check_connected(m, start, goal)
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 2**32), density=st.sampled_from([0.02, 0.06, 0.12]))
+@given(seed=st.integers(0, 2**32), density=st.sampled_from([0.02, 0.06, 0.12, 0.25]))
 def test_default_endpoints_always_connected(seed, density):
-    m = np.random.default_rng(seed).random((20, 26)) < density
+    m = np.random.default_rng(seed).random((10, 13)) < density
     try:
         start, goal = default_endpoints(m)
     except ConfigError as e:
         assert e.field == "map"
         return
-    assert flood(robot_free(m), sub_cell(start, m))[sub_cell(goal, m)]
+    assert lattice_connected(m, start, goal)
     check_connected(m, start, goal)
 
 

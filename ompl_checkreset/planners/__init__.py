@@ -28,6 +28,11 @@ def grid_search_factory(si: Any, problem: Any) -> Any:
     from ompl_checkreset.planners.grid_search import MARGIN_CELLS, GridSearch
 
     k = problem.cells_per_unit
+    if getattr(problem, "lattice", False):
+        # The sub-cell raster closes a passage the robot fits through: the static map's node lattice.
+        from ompl_checkreset.planners.lattice_search import LatticeSearch
+
+        return LatticeSearch(si, problem.static, problem.moving, margin=round(MARGIN_CELLS * k))
     return GridSearch(si, problem.blocked, k, margin=round(MARGIN_CELLS * k))
 
 

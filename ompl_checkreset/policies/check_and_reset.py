@@ -193,8 +193,8 @@ class CheckAndReset:
                 raise ValueError("CheckAndReset needs a PlannerConfig or a replanner")
             replanner = default_replanner(scenario, planner, config, rng or np.random.default_rng(), self.stats)
         self.replanner = replanner
-        resolution = planner.resolution if planner is not None else _DEFAULT_RESOLUTION
-        self.peers = PeerCoordinator(sc.robot_radius, sc.dt, config.cells_per_unit, 0.5 * resolution)
+        margin = planner.margin if planner is not None else 0.5 * _DEFAULT_RESOLUTION
+        self.peers = PeerCoordinator(sc.robot_radius, sc.dt, config.cells_per_unit, margin)
         if config.check_cost is not None:
             check_cost = config.check_cost
         else:  # a check in time units, from the scenario's cost model

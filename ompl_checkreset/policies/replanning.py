@@ -20,13 +20,14 @@ import logging
 import numpy as np
 from numpy.typing import NDArray
 
-from ompl_checkreset.geometry import segments_hit_static, static_raster
+from ompl_checkreset.geometry import segments_hit_static
 from ompl_checkreset.path import time_parameterize
 from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.policies.belief import Belief
 from ompl_checkreset.policies.plans import Marker, Plan, Replanner
 from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.static_planning import static_planning
 from validity.raster import footprint_raster
 
 log = logging.getLogger(__name__)
@@ -49,9 +50,11 @@ class _RasterPlanning:
         r = scenario.robot_radius
         self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
         # Margin of half a motion-checking step: sampled motions cannot cut
-        # a corner of a blocked cell between samples (docs/concepts.md).
-        self.static = static if static is not None else static_raster(scenario.blocked, r, cells_per_unit,
-                                                                      0.5 * planner.resolution)
+        # a corner of a blocked cell between samples (docs/concepts.md). One per map (static_planning).
+        self.static_map = static_planning(scenario.blocked, r, planner.margin, cells_per_unit)
+        self.static = static if static is not None else self.static_map.raster
+        # Lattice mode when the sub-cell raster cuts the goal off (static_planning).
+        self.lattice = self.static_map.mode(scenario.start, scenario.goal) == "lattice"
         self._goal = np.asarray(scenario.goal, dtype=float)
 
 
@@ -74,8 +77,9 @@ class XYReplanner(_RasterPlanning):
 
     def raster(self, t: float, robot: NDArray, belief: Belief, inflate: bool,
                marker: Marker | None = None) -> tuple[NDArray[np.bool_], int]:
-        """The planning raster (blocked sub-cells) and how many moving robots ``marker`` marked in it."""
-        grid = self.static.copy()
+        """The planning raster (blocked sub-cells) and how many moving robots ``marker`` marked in it;
+        in lattice mode its moving part only (footprints and robots, no static map)."""
+        grid = np.zeros_like(self.static) if self.lattice else self.static.copy()
         marked = marker(t, robot, grid) if marker is not None else 0
         # Lost and never-seen obstacles are left out: where they could be is
         # outside what the latest check cleared, unexplored space that plans
@@ -86,7 +90,7 @@ class XYReplanner(_RasterPlanning):
             origin_xy=robot if inflate else None,
             robot_speed=self.scenario.robot_speed,
             horizon=self.horizon if inflate else 0.0,
-            margin=0.5 * self.planner.resolution,
+            margin=self.planner.margin,
             out=grid,
         )
         return grid, marked
@@ -96,9 +100,13 @@ class XYReplanner(_RasterPlanning):
         sc = self.scenario
         for inflate in ([True, False] if self.horizon > 0 else [False]):
             blocked, marked = self.raster(t, robot, belief, inflate, marker)
+            moving = None
+            if self.lattice:
+                moving, blocked = blocked, blocked | self.static
             problem = PlanningProblem(
                 blocked=blocked, cells_per_unit=self.cells_per_unit, lower=self.lower, upper=self.upper,
                 start=robot, goal=self._goal, goal_tolerance=sc.goal_tolerance, segment_ok=self._segment_ok,
+                static=self.static_map if self.lattice else None, moving=moving,
             )
             seed = _seed(self._rng)
             budget = self.planner.max_iterations * 4 ** min(effort, 3)
