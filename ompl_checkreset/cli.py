@@ -177,6 +177,15 @@ def _build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--timeout", type=_positive_float, default=120.0, metavar="S",
                        help="wall-clock limit per episode, seconds (default: 120)")
     bench.add_argument("--quiet", action="store_true", help="no progress bar")
+    bench.add_argument("--scen", metavar="FILE.scen",
+                       help="Moving AI problems: one scenario per line of FILE.scen (its maps beside it), "
+                            "instead of --scenarios")
+    bench.add_argument("--scen-lines", metavar="A:B", help="the lines of --scen to run (0-based, as --seeds)")
+    bench.add_argument("--scen-buckets", metavar="A:B", help="every line of --scen in these buckets")
+    bench.add_argument("--robot-radius", type=float, metavar="R", help="with --scen: the robot's radius, cells")
+    bench.add_argument("--obstacles", type=int, metavar="N", help="with --scen: moving obstacles (default 0)")
+    bench.add_argument("--obstacle-speed", type=float, metavar="V", help="with --scen: their speed bound")
+    bench.add_argument("--max-steps", type=int, metavar="N", help="with --scen: the step limit")
 
     sub.add_parser("planners", help="list the OMPL planners and their known problems")
     sub.add_parser("policies", help="list the policies")
@@ -490,12 +499,30 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+_SCEN_FIELDS = {"robot_radius": "robot_radius", "obstacles": "obstacle_count", "obstacle_speed": "obstacle_speed",
+                "max_steps": "max_steps"}
+
+
+def _bench_scenarios(args: argparse.Namespace):
+    """``--scenarios``, or with ``--scen`` one scenario per selected line of the ``.scen`` file."""
+    from ompl_checkreset.bench import scen_scenarios
+
+    given = {f: getattr(args, a) for a, f in _SCEN_FIELDS.items() if getattr(args, a) is not None}
+    if not args.scen:
+        for flag in ("scen_lines", "scen_buckets", *(a for a in _SCEN_FIELDS if getattr(args, a) is not None)):
+            if getattr(args, flag) is not None:
+                raise ConfigError(flag, "needs --scen FILE.scen (--scenarios take their values from the scenario)")
+        return args.scenarios
+    return scen_scenarios(args.scen, args.scen_lines, args.scen_buckets, given)
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from ompl_checkreset.bench import sweep
 
     try:
         planners = _default_planner() if args.planners is None else args.planners
-        rows = sweep(planners, args.policies, args.scenarios, args.seeds, out=args.out, jobs=args.jobs,
+        scenarios = _bench_scenarios(args)
+        rows = sweep(planners, args.policies, scenarios, args.seeds, out=args.out, jobs=args.jobs,
                      dask=args.dask, timeout_s=args.timeout, progress=not args.quiet)
     except KeyboardInterrupt:
         done = os.path.join(args.out, "results.csv")

@@ -9,6 +9,7 @@ and records the episode when asked.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -18,7 +19,7 @@ from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.planning import PlannerConfig, planner_spec
 from ompl_checkreset.policies import make_policy, policy_config_for
 from ompl_checkreset.results import EpisodeResult, Outcome, episode_result
-from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.scenario import Scenario, step_limit_warning
 from ompl_checkreset.simulation import Observer, Recorder, Simulation, seen_steps
 
 if TYPE_CHECKING:
@@ -54,6 +55,44 @@ def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig, cells
                         cells_per_unit=cells_per_unit)
 
 
+# Octile over Euclidean length, at most (a path at 22.5 degrees): an 8-connected grid path is at most this
+# much longer than the straight line it follows, so its length over this bounds the shortest path below.
+_OCTILE_OVER_EUCLID = math.sqrt(4 - 2 * math.sqrt(2))
+
+
+def shortest_path_bound(scenario: Scenario, start, goal, margin: float, cells_per_unit: int = 2) -> float:
+    """A lower bound on the robot's shortest path from ``start`` to ``goal`` through the static map, cells:
+    the straight line, or the 8-connected path on the static map's node lattice (``static_planning``)
+    over :data:`_OCTILE_OVER_EUCLID`, less the joins at its ends; ``inf`` when the lattice does not join them."""
+    straight = math.dist(start, goal)
+    if scenario.static_map is None or not scenario.blocked.any():
+        return straight
+    from ompl_checkreset.planners.grid_search import grid_path
+    from ompl_checkreset.static_planning import ATTACH_REACH, static_planning
+
+    sp = static_planning(scenario.blocked, scenario.robot_radius, margin, cells_per_unit)
+    a, b = sp.attach_nodes(tuple(start)), sp.attach_nodes(tuple(goal))
+    if not len(a) or not len(b):
+        return straight
+    _, length = grid_path(~sp.nodes, tuple(a[0]), tuple(b[0]))
+    if not math.isfinite(length):
+        return straight
+    grid = length / sp.k - 2 * ATTACH_REACH
+    return max(straight, grid / _OCTILE_OVER_EUCLID)
+
+
+def step_limit_warnings(scenario: Scenario, margin: float, cells_per_unit: int = 2) -> list[str]:
+    """A warning when ``max_steps`` is below the steps the shortest path through the map takes at full speed
+    (the straight line's is among ``Scenario.warnings``)."""
+    if scenario.static_map is None or scenario.steps_needed(scenario.straight_line) > scenario.max_steps:
+        return []
+    need = scenario.steps_needed(shortest_path_bound(scenario, scenario.start, scenario.goal, margin,
+                                                     cells_per_unit))
+    if need <= scenario.max_steps:
+        return []
+    return [step_limit_warning(scenario.max_steps, need, "the shortest path through the map")]
+
+
 def run_episode(
     scenario: Scenario,
     planner: str | PlannerConfig = "RRTConnect",
@@ -87,7 +126,8 @@ def run_episode(
     pconf = planner_config(planner, refuse_known_crashes)
     config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
     check_reachable(scenario, scenario.start, scenario.goal, pconf, getattr(config, "cells_per_unit", None))
-    for w in scenario.warnings():
+    for w in scenario.warnings() + step_limit_warnings(scenario, pconf.margin,
+                                                       getattr(config, "cells_per_unit", 2)):
         log.warning(w)
 
     def factory(_i: int, sc: Scenario, rng: np.random.Generator) -> Any:

@@ -52,6 +52,10 @@ class EpisodeResult:
         planning_time_s: total solve wall time; ``planning_times_s`` per call.
         wall_time_s: wall time of the whole episode.
         cost: the scenario's cost model applied to checks, time, path and collisions.
+        optimal_length, bucket: the Moving AI ``.scen`` line's optimal length and bucket
+            (``Scenario.optimal_length``, ``Scenario.bucket``; ``None`` otherwise).
+        path_over_optimal: ``path_length / optimal_length`` when the goal was reached and the
+            optimum is known and positive, else ``None`` (below 1 is possible: docs/maps.md).
     """
 
     outcome: Outcome
@@ -76,6 +80,9 @@ class EpisodeResult:
     policy: str
     seed: int
     scenario: str
+    optimal_length: float | None = None
+    bucket: int | None = None
+    path_over_optimal: float | None = None
     planning_times_s: tuple[float, ...] = field(repr=False, default=(), compare=False)
     trace: Trace | None = field(repr=False, default=None, compare=False)
 
@@ -221,6 +228,13 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
     )
 
 
+def over_optimal(path_length: float, optimal_length: float | None, reached: bool) -> float | None:
+    """``path_length / optimal_length`` for an arrival with a known positive optimum, else ``None``."""
+    if not reached or optimal_length is None or not optimal_length > 0:
+        return None
+    return float(path_length / optimal_length)
+
+
 def episode_result(scenario: Scenario, planner: str, policy: str, stats: PolicyStats, radii: np.ndarray,
                    trace: Trace, outcome: Outcome, wall_time_s: float) -> EpisodeResult:
     """The metrics of one robot's episode from its policy's counters and its trace (audited here)."""
@@ -258,4 +272,7 @@ def episode_result(scenario: Scenario, planner: str, policy: str, stats: PolicyS
         scenario=scenario.name,
         planning_times_s=tuple(stats.planning_times_s),
         trace=trace,
+        optimal_length=scenario.optimal_length,
+        bucket=scenario.bucket,
+        path_over_optimal=over_optimal(path_length, scenario.optimal_length, outcome is Outcome.REACHED),
     )

@@ -91,6 +91,10 @@ class Scenario:
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
             ``robot_radius`` and ``robot_speed`` (``ompl_checkreset.fleet``).
+        optimal_length, bucket: a Moving AI problem's optimal length (cells, the
+            octile grid agent's) and bucket, from its ``.scen`` line
+            (:func:`build_scenario` sets them); ``None`` otherwise. Reported
+            only (``EpisodeResult.path_over_optimal``), they change nothing.
     """
 
     name: str = "custom"
@@ -123,6 +127,8 @@ class Scenario:
     obstacle_radii: tuple[float, ...] | None = None
     obstacle_speeds: tuple[float, ...] | None = None
     robots: tuple[tuple[tuple[float, float], tuple[float, float]], ...] | None = None
+    optimal_length: float | None = None
+    bucket: int | None = None
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
@@ -221,6 +227,7 @@ class Scenario:
                 if not all(math.isfinite(x) and x >= 0 for x in vals):
                     raise ConfigError(name, f"values must be finite and >= 0, got {quote(v)}")
                 fix(name, vals)
+        self._check_scen_fields()
         self._check_obstacles_fit()
         self._check_speeds()
         if self.robots is not None:
@@ -230,6 +237,18 @@ class Scenario:
                 "obstacle_count",
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
+
+    def _check_scen_fields(self) -> None:
+        v = self.optimal_length
+        if v is not None:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ConfigError("optimal_length", f"must be a finite number >= 0 (or left out), got {quote(v)}")
+            object.__setattr__(self, "optimal_length", float(v))
+        b = self.bucket
+        if b is not None:
+            if isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 0:
+                raise ConfigError("bucket", f"must be an integer >= 0 (or left out), got {quote(b)}")
+            object.__setattr__(self, "bucket", int(b))
 
     def _check_obstacles_fit(self) -> None:
         """An obstacle must fit in the world with room to move: twice its radius below the shorter side."""
@@ -373,6 +392,10 @@ class Scenario:
         return (self.cost_per_check * checks + self.cost_per_time * time + self.cost_per_length * path_length
                 + self.collision_penalty * collisions)
 
+    def steps_needed(self, length: float) -> int:
+        """Steps the robot needs at full speed for ``length`` cells."""
+        return math.ceil(length / (self.robot_speed * self.dt) - 1e-9)
+
     def warnings(self) -> list[str]:
         """Advisories that are not errors (the run is allowed, the guarantee weakened)."""
         out = []
@@ -383,6 +406,9 @@ class Scenario:
                 f"{which} ({self.max_obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
                 "the robot cannot always escape, so zero collisions is not guaranteed"
             )
+        fastest = self.steps_needed(self.straight_line)
+        if fastest > self.max_steps:
+            out.append(step_limit_warning(self.max_steps, fastest, "the straight line to the goal"))
         need = self.robot_radius + self.max_obstacle_radius + self.max_obstacle_speed * self.dt + 1.5
         if self.sensor_range < need:
             out.append(
@@ -403,6 +429,12 @@ class Scenario:
         if self.static_map is not None:
             d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
         return d
+
+
+def step_limit_warning(max_steps: int, needed: int, what: str) -> str:
+    """The warning for a step limit the robot cannot meet."""
+    return (f"max_steps ({max_steps}) is below the {needed} steps {what} takes at full speed: the robot "
+            f"cannot arrive; raise max_steps (e.g. --max-steps {2 * needed})")
 
 
 def field_names() -> list[str]:
@@ -693,7 +725,13 @@ def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file
         here = Path(scen_file).parent
         map_path = str(next((p for p in (here / named, here / named.name) if _exists(p)), here / named))
     grid = maps.load_map(map_path)
-    start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
+    entry = maps.select_scen(entries, index, grid.blocked)
+    start, goal = entry.endpoints()
+    own = "start" not in changes and "goal" not in changes
     changes.setdefault("start", start)
     changes.setdefault("goal", goal)
+    if own:
+        # The line's own problem: its optimum and bucket are reported beside the episode.
+        changes.setdefault("optimal_length", entry.optimal_length)
+        changes.setdefault("bucket", entry.bucket)
     return with_map(changes, map_path)

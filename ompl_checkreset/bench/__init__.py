@@ -16,6 +16,7 @@ from ompl_checkreset.bench.runner import (
     parse_planners,
     parse_seeds,
     resolve_scenario,
+    scen_scenarios,
     sweep,
     write_reports,
 )
@@ -28,6 +29,7 @@ __all__ = [
     "parse_planners",
     "parse_seeds",
     "resolve_scenario",
+    "scen_scenarios",
     "summary_markdown",
     "sweep",
     "write_reports",

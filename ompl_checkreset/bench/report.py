@@ -84,6 +84,41 @@ def _fmt(mean: float, half: float) -> str:
     return f"{mean:.{digits}f}" if math.isnan(half) else f"{mean:.{digits}f} ± {half:.{digits}f}"
 
 
+def bucket_markdown(rows: Sequence[Row]) -> str:
+    """Per Moving AI bucket, policy and planner (rows of ``.scen`` problems, ``bucket`` set): problems,
+    accepted (not refused as bad input), reached with no collision, collisions, path over the ``.scen``
+    optimum (median and 90th percentile over the arrivals), checks (mean). Empty without such rows."""
+    groups: dict[tuple[int, str, str], list[Row]] = defaultdict(list)
+    for r in rows:
+        b = r.get("bucket")
+        if b is None and r["status"] == "error":
+            b = _bucket_of(r["scenario"])
+        if b is not None:
+            groups[(int(b), r["policy"], r["planner"])].append(r)
+    if not groups:
+        return ""
+    lines = ["", "## Per bucket (Moving AI .scen problems)", "",
+             "| bucket | policy | planner | problems | accepted | reached | collisions | path / optimal, median "
+             "| p90 | checks |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for (bucket, policy, planner), group in sorted(groups.items()):
+        ok = [r for r in group if r["status"] == "ok"]
+        accepted = sum(r["status"] != "error" for r in group)
+        good = sum(bool(r["reached_goal"]) and r["collisions"] == 0 for r in ok)
+        ratios = [r["path_over_optimal"] for r in ok if r.get("path_over_optimal") is not None]
+        med = f"{np.median(ratios):.3f}" if ratios else "-"
+        p90 = f"{np.percentile(ratios, 90):.3f}" if ratios else "-"
+        checks = f"{np.mean([r['checks'] for r in ok]):.1f}" if ok else "-"
+        lines.append(f"| {bucket} | {policy} | {planner} | {len(group)} | {accepted} | {good} | "
+                     f"{sum(r['collisions'] for r in ok)} | {med} | {p90} | {checks} |")
+    return "\n".join(lines) + "\n"
+
+
+def _bucket_of(scenario_key: str) -> int | None:
+    """The bucket in a ``.scen`` problem's key (``NAME.scen:LINE:bBUCKET``), for rows without a summary."""
+    m = re.search(r":b(\d+)$", scenario_key)
+    return int(m.group(1)) if m else None
+
+
 def summary_markdown(rows: Sequence[Row]) -> str:
     """Per scenario, policy and planner: runs by status, success rate and metrics, mean ± 95 % CI."""
     lines = [
@@ -110,7 +145,7 @@ def summary_markdown(rows: Sequence[Row]) -> str:
     if errors:
         lines += ["", "## Runs that did not finish", ""]
         lines += [f"- {planner}, {status}: {error}" for planner, status, error in errors[:50]]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n" + bucket_markdown(rows)
 
 
 def _label(policy: str, planner: str, policies: set[str]) -> str:

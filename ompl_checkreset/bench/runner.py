@@ -95,6 +95,63 @@ def resolve_scenario(spec: str) -> Scenario:
                       f"got {spec!r}")
 
 
+def _scen_map_path(scen_file: str | Path, named: str) -> Path:
+    """A ``.scen`` line's map: its map column beside the ``.scen`` file, else that file name there
+    (as ``build_scenario`` looks for it)."""
+    here = Path(scen_file).parent
+    return next((p for p in (here / named, here / Path(named).name) if p.exists()), here / named)
+
+
+def scen_scenarios(scen_file: str | Path, lines: str | None = None, buckets: str | None = None,
+                   overrides: dict | None = None, base: str = "default") -> list[Scenario]:
+    """One scenario per selected line of a Moving AI ``.scen`` file, on the map its map column names.
+
+    ``lines``: line indices (0-based, as ``--seeds``: ``"0:20"``, ``"3,7"``); ``buckets``: every line of
+    those buckets; neither: every line. Each scenario is the preset ``base`` on that map with the line's
+    start, goal, optimal length and bucket, no moving obstacle unless ``overrides`` give
+    ``obstacle_count``, then ``overrides``; it is named ``STEM.scen:LINE:bBUCKET``.
+    """
+    from ompl_checkreset import maps
+    from ompl_checkreset.scenario import preset
+
+    if lines is not None and buckets is not None:
+        raise ConfigError("scen_lines", "give --scen-lines or --scen-buckets, not both")
+    entries = maps.read_movingai_scen(scen_file)
+    if not entries:
+        raise ConfigError("scen", f"{quote(str(scen_file))} has no problems")
+    if lines is not None:
+        chosen = parse_seeds(lines)
+        bad = [i for i in chosen if i >= len(entries)]
+        if bad:
+            raise ConfigError("scen_lines", f"must be lines in [0, {len(entries) - 1}], got {bad[0]}")
+    elif buckets is not None:
+        wanted = set(parse_seeds(buckets))
+        chosen = [i for i, e in enumerate(entries) if e.bucket in wanted]
+        if not chosen:
+            have = sorted({e.bucket for e in entries})
+            raise ConfigError("scen_buckets", f"no line of {quote(str(scen_file))} is in those buckets; it has "
+                              f"buckets {have[0]} to {have[-1]}")
+    else:
+        chosen = list(range(len(entries)))
+    grids: dict[str, maps.GridMap] = {}
+    sc0 = preset(base)
+    out = []
+    stem = Path(scen_file).name
+    for i in chosen:
+        e = entries[i]
+        if e.map not in grids:
+            grids[e.map] = maps.load_map(_scen_map_path(scen_file, e.map))
+        grid = grids[e.map]
+        maps.select_scen(entries, i, grid.blocked)  # the line's size must be the map's
+        start, goal = e.endpoints()
+        changes = dict(static_map=grid.blocked, width=grid.width, height=grid.height, start=start, goal=goal,
+                       name=f"{stem}:{i}:b{e.bucket}", optimal_length=e.optimal_length, bucket=e.bucket,
+                       obstacle_count=0, robots=None)
+        changes.update(overrides or {})
+        out.append(sc0.replace(**changes))
+    return out
+
+
 def _setup_text(sc: Scenario) -> str:
     d = sc.to_dict()
     grid = d.pop("static_map", None)

@@ -44,6 +44,9 @@ METRICS: dict[str, type] = {
     "wall_time_s": float,
     "cost": float,
     "scenario_name": str,
+    "optimal_length": float,
+    "bucket": int,
+    "path_over_optimal": float,
 }
 
 COLUMNS: dict[str, type] = {
