@@ -202,8 +202,11 @@ class Scenario:
                 )
             if m.dtype != bool:
                 raise ConfigError("static_map", f"must be a bool array (True = blocked), got dtype {m.dtype}")
-            m = m.copy()
-            m.setflags(write=False)
+            if m.flags.writeable or m.base is not None:
+                # A read-only array that owns its data (a Scenario's, a GridMap's) is shared, not copied:
+                # the planning rasters built for it once (static_planning) then serve every copy.
+                m = m.copy()
+                m.setflags(write=False)
             fix("static_map", m)
         for name in ("start", "goal"):
             fix(name, self._robot_position(name, getattr(self, name)))

@@ -163,19 +163,30 @@ class StaticPlanning:
 
     # -- attaching a point ---------------------------------------------------------
 
+    @functools.cached_property
+    def roomy(self) -> NDArray[np.bool_]:
+        """Sub-cells off ``raster`` whose 8 neighbours are too (beyond the raster: ignored): where
+        ``planning.attach_point`` attaches a start or goal in the sub-cell planner."""
+        from scipy import ndimage
+
+        out = ~ndimage.maximum_filter(self.raster, size=3, mode="constant", cval=False)
+        out.setflags(write=False)
+        return out
+
     def subcell_components_at(self, p: tuple[float, float], reach: float = ATTACH_REACH) -> set[int]:
-        """Sub-cell components the sub-cell planner can start from at ``p``: its sub-cell's, or those of
-        free sub-cells within ``reach`` joined to ``p`` by an exactly valid straight motion (as
-        ``planning.attach_point`` does)."""
+        """Sub-cell components the sub-cell planner can start from at ``p``: its sub-cell's if it is
+        ``roomy``, or those of roomy sub-cells within ``reach`` joined to ``p`` by an exactly valid straight
+        motion (as ``planning.attach_point`` does)."""
         labels, _ = self.subcell_labels
+        roomy = self.roomy
         h, w = self.blocked.shape
         r, k = self.radius, self.k
         row, col = int(sub_index(p[1], h, r, k)), int(sub_index(p[0], w, r, k))
-        if labels[row, col]:
+        if labels[row, col] and roomy[row, col]:
             return {int(labels[row, col])}
         r0, r1 = max(0, math.floor((p[1] - reach) * k)), min(h * k, math.ceil((p[1] + reach) * k) + 1)
         c0, c1 = max(0, math.floor((p[0] - reach) * k)), min(w * k, math.ceil((p[0] + reach) * k) + 1)
-        window = labels[r0:r1, c0:c1]
+        window = np.where(roomy[r0:r1, c0:c1], labels[r0:r1, c0:c1], 0)
         cy = (np.arange(r0, r1) + 0.5) / k
         cx = (np.arange(c0, c1) + 0.5) / k
         near = (window > 0) & ((cy[:, None] - p[1]) ** 2 + (cx[None, :] - p[0]) ** 2 <= reach**2)

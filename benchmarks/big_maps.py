@@ -1,0 +1,86 @@
+"""Big maps finish (issue 15, part 5): the 1024 x 1024 maze and the 4096 x 4096 open map, measured.
+
+Targets (on the 2-core machine): a generated 1024 x 1024 maze with 40 obstacles reaches its goal in under
+60 s with peak memory under 1 GB; a 4096 x 4096 open map with 800 obstacles in under 120 s and 1.5 GB.
+Each episode runs in its own process (peak memory is that process's ``ru_maxrss``), the step limit set to
+twice the steps of a lower bound of the shortest path (``episode.shortest_path_bound``), so that it can be
+met. Also printed: the time to build the scenario (map, default endpoints) and the static planning
+representation, and what the first steps cost.
+
+    python benchmarks/big_maps.py                    # both targets, GridSearch
+    python benchmarks/big_maps.py --planner RRTConnect --only maze
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CASES = {
+    "maze": dict(preset="maze", width=1024, height=1024, obstacles=40, target_s=60.0, target_gb=1.0),
+    "open": dict(preset="default", width=4096, height=4096, obstacles=800, target_s=120.0, target_gb=1.5),
+}
+
+
+def child(case: str, planner: str, seed: int) -> None:
+    sys.path.insert(0, str(ROOT))
+    from ompl_checkreset.episode import run_episode, shortest_path_bound
+    from ompl_checkreset.planning import PlannerConfig
+    from ompl_checkreset.scenario import build_scenario
+
+    c = CASES[case]
+    t0 = time.perf_counter()
+    sc = build_scenario(c["preset"], overrides=dict(width=c["width"], height=c["height"],
+                                                    obstacle_count=c["obstacles"], seed=seed))
+    t_build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    bound = shortest_path_bound(sc, sc.start, sc.goal, PlannerConfig(planner).margin)
+    t_bound = time.perf_counter() - t1
+    steps = max(sc.steps_needed(bound) * 2, 100)
+    from ompl_checkreset.limits import MAX_OBSTACLE_STEPS, MAX_STEPS
+
+    sc = sc.replace(max_steps=min(steps, MAX_STEPS, MAX_OBSTACLE_STEPS // max(1, sc.obstacle_count)))
+    t2 = time.perf_counter()
+    r = run_episode(sc, planner)
+    t_run = time.perf_counter() - t2
+    peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    print(json.dumps(dict(case=case, planner=planner, seed=seed, reached=r.reached_goal, steps=r.steps,
+                          max_steps=sc.max_steps, collisions=r.collisions, shortest_bound=round(bound, 1),
+                          path=round(r.path_length, 1), failed_plans=r.failed_plans, replans=r.replans,
+                          build_s=round(t_build, 2), bound_s=round(t_bound, 2), run_s=round(t_run, 1),
+                          total_s=round(t_build + t_bound + t_run, 1), peak_gb=round(peak_gb, 2))))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--planner", default="GridSearch")
+    ap.add_argument("--only", choices=list(CASES))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        child(args.child, args.planner, args.seed)
+        return 0
+    for case in [args.only] if args.only else list(CASES):
+        out = subprocess.run([sys.executable, __file__, "--child", case, "--planner", args.planner,
+                              "--seed", str(args.seed)], capture_output=True, text=True)
+        if out.returncode:
+            print(out.stderr[-2000:])
+            continue
+        row = json.loads(out.stdout.strip().splitlines()[-1])
+        c = CASES[case]
+        row["meets_target"] = bool(row["reached"] and row["total_s"] < c["target_s"]
+                                   and row["peak_gb"] < c["target_gb"])
+        print(json.dumps(row))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
