@@ -12,7 +12,8 @@ nearest nodes by straight motions that keep ``radius`` from the walls;
 string pulling accepts a shortcut when it keeps ``radius + margin`` from the
 walls (exact, :func:`ompl_checkreset.geometry.segments_hit_static`) and
 touches no blocked sub-cell of the moving part (:class:`common.RasterLine`).
-Clearance from the moving part as GridSearch's (``margin`` sub-cells grown, first).
+Clearance from the moving part as GridSearch's (``margin`` sub-cells grown, first), not from the
+walls: paths through a static map are then as short as the lattice allows.
 Deterministic: no randomness.
 """
 
@@ -60,11 +61,13 @@ def plan_on_lattice(sp, moving: NDArray[np.bool_], start: NDArray, goal: NDArray
     if not s_nodes or not g_nodes:
         return None
     cells = None
+    blocked = ~free
+    walls = ~sp.nodes
     for s in s_nodes:
         for g in g_nodes:
-            blocked = ~free
             if margin > 0:
-                wide = dilate(blocked, margin, [s, g])
+                # Clearance from what moves, not from the walls (the lattice keeps the margin from them).
+                wide = walls | dilate(blocked & ~walls, margin, [s, g])
                 cells, _ = grid_path(wide, s, g)
             if cells is None:
                 cells, _ = grid_path(blocked, s, g)
