@@ -7,11 +7,11 @@ with 20 problems spread over the buckets; a problem's optimal length is the octi
 (8-connected, no corner cutting, diagonal sqrt 2), computed here by an exact A*
 (``planners.grid_search.grid_path(..., exact=True)``), and its bucket is ``floor(optimal / 4)`` as in the
 benchmark. Then ``ompl-checkreset bench --scen`` (``bench.scen_scenarios`` + ``sweep``) runs every problem
-with a robot of radius 0.35, with 0 and with 10 moving obstacles at speed 0.3, with GridSearch and
-RRTConnect; the table: accepted, reached, collisions, path over optimal (median, p90), wall time per
-episode (median).
+with a robot of radius 0.35, with 0 and with 10 moving obstacles at speed 0.3, with GridSearch (every
+problem) and RRTConnect (every 4th: it takes tens of seconds in the 1-cell passages); the table:
+accepted, reached, collisions, path over optimal (median, p90), wall time per episode (median).
 
-    python benchmarks/movingai.py                 # writes benchmarks/out/movingai/, prints the table
+    python benchmarks/movingai.py                 # writes out/movingai/, prints the table
     python benchmarks/movingai.py --quick         # 5 problems per map, GridSearch only
     python benchmarks/movingai.py --write-test-data   # the small maps of tests/data/movingai/
 
@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ompl_checkreset import maps  # noqa: E402
 
-OUT = Path(__file__).resolve().parent / "out" / "movingai"
+OUT = Path(__file__).resolve().parents[1] / "out" / "movingai"  # /out/ is git-ignored
 TEST_DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
 
 
@@ -144,19 +144,27 @@ def write_set(folder: Path, size: int, per_map: int, seed: int = 0) -> list[Path
 # -- the runs ---------------------------------------------------------------------------
 
 
-def run(scens: list[Path], planners: list[str], obstacle_counts: list[int], jobs: int, radius: float) -> list[dict]:
+def run(scens: list[Path], planners: list[str], obstacle_counts: list[int], jobs: int, radius: float,
+        timeout_s: float) -> list[dict]:
     from ompl_checkreset.bench import scen_scenarios, sweep
 
     rows = []
     for scen in scens:
         for count in obstacle_counts:
-            over = dict(robot_radius=radius, obstacle_count=count, obstacle_speed=0.3, max_steps=3000)
+            over = dict(robot_radius=radius, obstacle_count=count, obstacle_speed=0.3, max_steps=2000)
             if count:
                 over["spawn_clearance"] = 2.0
             scs = scen_scenarios(scen, overrides=over)
-            for r in sweep(planners, "check-and-reset", scs, "0", jobs=jobs, timeout_s=300.0):
-                r = dict(r, map=scen.name.removesuffix(".map.scen"), obstacles=count)
-                rows.append(r)
+            # Each sweep in its own folder: a second run resumes (finished rows are kept).
+            folder = scen.parent / "runs" / f"{scen.name}-{count}"
+            print(f"{scen.name}, {count} obstacles", file=sys.stderr, flush=True)
+            for planner in planners:
+                # The sampling planner on every 4th problem (still every bucket range): it is slow in
+                # the 1-cell passages (tens of seconds per episode).
+                mine = scs if planner == "GridSearch" else scs[::4]
+                for r in sweep(planner, "check-and-reset", mine, "0", jobs=jobs, timeout_s=timeout_s, out=folder):
+                    r = dict(r, map=scen.name.removesuffix(".map.scen"), obstacles=count)
+                    rows.append(r)
     return rows
 
 
@@ -202,6 +210,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="5 problems per map, GridSearch only")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--radius", type=float, default=0.35)
+    ap.add_argument("--timeout", type=float, default=60.0, help="per episode, s (past it: not reached)")
     ap.add_argument("--write-test-data", action="store_true", help="write the small maps of tests/data/movingai")
     args = ap.parse_args()
     if args.write_test_data:
@@ -209,9 +218,9 @@ def main() -> int:
             print(p)
         return 0
     per_map = 5 if args.quick else args.per_map
-    scens = write_set(OUT, args.size, per_map)
+    scens = write_set(OUT, args.size, per_map)  # the same maps and problems every time (seeded)
     planners = ["GridSearch"] if args.quick else ["GridSearch", "RRTConnect"]
-    rows = run(scens, planners, [0, 10], args.jobs, args.radius)
+    rows = run(scens, planners, [0, 10], args.jobs, args.radius, args.timeout)
     print(table(rows))
     return 0
 

@@ -33,9 +33,10 @@ def test_every_scen_problem_is_accepted_and_solved_at_radius_035(scen):
         assert r.reached_goal, sc.name
         assert r.collisions == 0
         # An any-angle path is shorter than the octile one by the octile factor at most, and the robot
-        # stops within the goal tolerance; the margin's detours make it longer by a little.
+        # stops within the goal tolerance. Longer: GridSearch keeps a cell of clearance where it can
+        # (MARGIN_CELLS), a detour at the corners of the 4-cell corridors on short problems.
         opt = sc.optimal_length
-        assert opt / 1.0824 - sc.goal_tolerance - 1e-9 <= r.path_length <= 1.1 * opt + 2, (sc.name, r.path_length)
+        assert opt / 1.0824 - sc.goal_tolerance - 1e-9 <= r.path_length <= 1.6 * opt + 2, (sc.name, r.path_length)
 
 
 def test_scen_scenarios_take_the_lines_and_their_map():
@@ -113,8 +114,8 @@ def test_cli_scen_flags_need_scen(capsys):
 def test_a_big_open_world_warns_that_it_cannot_arrive():
     sc = build_scenario("default", overrides={"width": 4096, "height": 4096, "obstacle_count": 0})
     (w,) = [w for w in sc.warnings() if "max_steps" in w]
-    assert "5000" in w and "5793 steps" in w and "--max-steps 11586" in w
-    assert not [w for w in sc.replace(max_steps=5793).warnings() if "max_steps" in w]
+    assert "5000" in w and "5792 steps" in w and "--max-steps 11584" in w  # 4095 sqrt 2 = 5791.3
+    assert not [w for w in sc.replace(max_steps=5792).warnings() if "max_steps" in w]
 
 
 def test_the_shortest_path_bound_on_a_maze():
