@@ -29,7 +29,7 @@ CASES = {
 }
 
 
-def child(case: str, planner: str, seed: int) -> None:
+def child(case: str, planner: str, seed: int, cap: int | None = None) -> None:
     sys.path.insert(0, str(ROOT))
     from ompl_checkreset.episode import run_episode, shortest_path_bound
     from ompl_checkreset.planning import PlannerConfig
@@ -47,6 +47,9 @@ def child(case: str, planner: str, seed: int) -> None:
     from ompl_checkreset.limits import MAX_OBSTACLE_STEPS, MAX_STEPS
 
     sc = sc.replace(max_steps=min(steps, MAX_STEPS, MAX_OBSTACLE_STEPS // max(1, sc.obstacle_count)))
+    needed = sc.max_steps
+    if cap is not None:
+        sc = sc.replace(max_steps=min(sc.max_steps, cap))  # a sample of the steps: their cost, extrapolated
     t2 = time.perf_counter()
     r = run_episode(sc, planner)
     t_run = time.perf_counter() - t2
@@ -55,7 +58,8 @@ def child(case: str, planner: str, seed: int) -> None:
                           max_steps=sc.max_steps, collisions=r.collisions, shortest_bound=round(bound, 1),
                           path=round(r.path_length, 1), failed_plans=r.failed_plans, replans=r.replans,
                           build_s=round(t_build, 2), bound_s=round(t_bound, 2), run_s=round(t_run, 1),
-                          total_s=round(t_build + t_bound + t_run, 1), peak_gb=round(peak_gb, 2))))
+                          total_s=round(t_build + t_bound + t_run, 1), peak_gb=round(peak_gb, 2),
+                          step_limit_needed=needed, per_step_s=round(t_run / max(1, r.steps), 4))))
 
 
 def main() -> int:
@@ -63,14 +67,16 @@ def main() -> int:
     ap.add_argument("--planner", default="GridSearch")
     ap.add_argument("--only", choices=list(CASES))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--steps", type=int, help="run at most this many steps (a sample: the per-step cost)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child:
-        child(args.child, args.planner, args.seed)
+        child(args.child, args.planner, args.seed, args.steps)
         return 0
     for case in [args.only] if args.only else list(CASES):
+        extra = [] if args.steps is None else ["--steps", str(args.steps)]
         out = subprocess.run([sys.executable, __file__, "--child", case, "--planner", args.planner,
-                              "--seed", str(args.seed)], capture_output=True, text=True)
+                              "--seed", str(args.seed), *extra], capture_output=True, text=True)
         if out.returncode:
             print(out.stderr[-2000:])
             continue
