@@ -87,6 +87,14 @@ class Scenario:
             the world's stream) instead of ``obstacle_radius`` / ``obstacle_speed``.
         obstacle_radii, obstacle_speeds: optional lists, one value per
             obstacle (take precedence over the ranges).
+        robot_model: how the robot may move: ``"disc"`` (any direction), ``"car"``
+            (forward only, Dubins curves of ``turning_radius``), ``"reeds-shepp"``
+            (forward and reverse) or ``"diff-drive"`` (forward, turning at most
+            ``max_turn_rate``, in place too) (:mod:`ompl_checkreset.kinematics`,
+            docs/robots.md).
+        turning_radius: the car models' minimum turning radius, cells.
+        max_turn_rate: the diff-drive's angular speed bound, radians per time unit.
+        start_heading: the robot's heading at the start, radians from +x.
         robots: optional fleet, a list of ``(start, goal)`` pairs, one per
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
@@ -127,6 +135,10 @@ class Scenario:
     obstacle_radii: tuple[float, ...] | None = None
     obstacle_speeds: tuple[float, ...] | None = None
     robots: tuple[tuple[tuple[float, float], tuple[float, float]], ...] | None = None
+    robot_model: str = "disc"
+    turning_radius: float = 5.0
+    max_turn_rate: float = 1.0
+    start_heading: float = 0.0
     optimal_length: float | None = None
     bucket: int | None = None
 
@@ -240,6 +252,27 @@ class Scenario:
                 "obstacle_count",
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
+        self._check_robot_model()
+
+    def _check_robot_model(self) -> None:
+        """The robot's motion model (ompl_checkreset.kinematics): what is built so far."""
+        from ompl_checkreset.kinematics import RobotModel
+
+        RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)  # its own field errors
+        v = self.start_heading
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError("start_heading", f"must be a finite number (radians), got {quote(v)}")
+        object.__setattr__(self, "start_heading", float(v))
+        if self.robot_model != "disc" and self.robots is not None:
+            raise ConfigError("robot_model", f"a fleet of {self.robot_model} robots is not built yet; "
+                              "fleets are of disc robots")
+
+    @property
+    def motion_model(self):
+        """The robot's :class:`~ompl_checkreset.kinematics.RobotModel`."""
+        from ompl_checkreset.kinematics import RobotModel
+
+        return RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)
 
     def _check_scen_fields(self) -> None:
         v = self.optimal_length
