@@ -56,7 +56,9 @@ class Scenario:
         start, goal: robot start and goal centre ``(x, y)``, cells.
         goal_tolerance: the goal is reached within this distance, cells.
         robot_speed: maximum robot speed, cells per time unit.
-        robot_radius: robot disc radius, cells.
+        robot_radius: robot disc radius, cells (> 0). The planner keeps the robot's centre
+            ``robot_radius + margin`` from the walls (``PlannerConfig.margin``, 0.125 by default),
+            so a passage is open when it is at least ``2 * (robot_radius + margin)`` wide (docs/maps.md).
         obstacle_count: number of moving obstacles.
         obstacle_radius: obstacle disc radius, cells (0.5: a "point" obstacle filling its cell).
         obstacle_speed: obstacles' speed bound (Euclidean), cells per time unit.
@@ -97,6 +99,10 @@ class Scenario:
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
             ``robot_radius`` and ``robot_speed`` (``ompl_checkreset.fleet``).
+        optimal_length, bucket: a Moving AI problem's optimal length (cells, the
+            octile grid agent's) and bucket, from its ``.scen`` line
+            (:func:`build_scenario` sets them); ``None`` otherwise. Reported
+            only (``EpisodeResult.path_over_optimal``), they change nothing.
     """
 
     name: str = "custom"
@@ -133,6 +139,8 @@ class Scenario:
     turning_radius: float = 5.0
     max_turn_rate: float = 1.0
     start_heading: float = 0.0
+    optimal_length: float | None = None
+    bucket: int | None = None
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
@@ -175,7 +183,7 @@ class Scenario:
             if math.isnan(v) or (math.isinf(v) and name != "sensor_range"):
                 raise ConfigError(name, f"must be a finite number, got {quote(v)}")
             fix(name, v)
-        for name in ("robot_speed", "dt", "sensor_range"):
+        for name in ("robot_speed", "dt", "sensor_range", "robot_radius"):
             if getattr(self, name) <= 0:
                 raise ConfigError(name, f"must be > 0, got {getattr(self, name)}")
         if self.dt * self.max_steps > MAX_SIM_TIME:
@@ -206,8 +214,11 @@ class Scenario:
                 )
             if m.dtype != bool:
                 raise ConfigError("static_map", f"must be a bool array (True = blocked), got dtype {m.dtype}")
-            m = m.copy()
-            m.setflags(write=False)
+            if m.flags.writeable or m.base is not None:
+                # A read-only array that owns its data (a Scenario's, a GridMap's) is shared, not copied:
+                # the planning rasters built for it once (static_planning) then serve every copy.
+                m = m.copy()
+                m.setflags(write=False)
             fix("static_map", m)
         for name in ("start", "goal"):
             fix(name, self._robot_position(name, getattr(self, name)))
@@ -231,6 +242,7 @@ class Scenario:
                 if not all(math.isfinite(x) and x >= 0 for x in vals):
                     raise ConfigError(name, f"values must be finite and >= 0, got {quote(v)}")
                 fix(name, vals)
+        self._check_scen_fields()
         self._check_obstacles_fit()
         self._check_speeds()
         if self.robots is not None:
@@ -261,6 +273,18 @@ class Scenario:
         from ompl_checkreset.kinematics import RobotModel
 
         return RobotModel(self.robot_model, self.turning_radius, self.max_turn_rate)
+
+    def _check_scen_fields(self) -> None:
+        v = self.optimal_length
+        if v is not None:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v >= 0):
+                raise ConfigError("optimal_length", f"must be a finite number >= 0 (or left out), got {quote(v)}")
+            object.__setattr__(self, "optimal_length", float(v))
+        b = self.bucket
+        if b is not None:
+            if isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 0:
+                raise ConfigError("bucket", f"must be an integer >= 0 (or left out), got {quote(b)}")
+            object.__setattr__(self, "bucket", int(b))
 
     def _check_obstacles_fit(self) -> None:
         """An obstacle must fit in the world with room to move: twice its radius below the shorter side."""
@@ -293,7 +317,8 @@ class Scenario:
                 f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
             )
         if discs_hit_static([p], r, self.blocked)[0]:
-            raise ConfigError(name, f"lies in a static (blocked) cell or too close to one: ({p[0]:g}, {p[1]:g})")
+            raise ConfigError(name, f"the robot (radius {r:g}) does not fit at ({p[0]:g}, {p[1]:g}): its disc "
+                              "overlaps a static (blocked) cell; move it or make robot_radius smaller")
         return p
 
     def _check_robots(self, robots: Any) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
@@ -403,6 +428,10 @@ class Scenario:
         return (self.cost_per_check * checks + self.cost_per_time * time + self.cost_per_length * path_length
                 + self.collision_penalty * collisions)
 
+    def steps_needed(self, length: float) -> int:
+        """Steps the robot needs at full speed for ``length`` cells."""
+        return math.ceil(length / (self.robot_speed * self.dt) - 1e-9)
+
     def warnings(self) -> list[str]:
         """Advisories that are not errors (the run is allowed, the guarantee weakened)."""
         out = []
@@ -413,6 +442,9 @@ class Scenario:
                 f"{which} ({self.max_obstacle_speed:g}) >= robot_speed ({self.robot_speed:g}): "
                 "the robot cannot always escape, so zero collisions is not guaranteed"
             )
+        fastest = self.steps_needed(self.straight_line)
+        if fastest > self.max_steps:
+            out.append(step_limit_warning(self.max_steps, fastest, "the straight line to the goal"))
         need = self.robot_radius + self.max_obstacle_radius + self.max_obstacle_speed * self.dt + 1.5
         if self.sensor_range < need:
             out.append(
@@ -433,6 +465,12 @@ class Scenario:
         if self.static_map is not None:
             d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
         return d
+
+
+def step_limit_warning(max_steps: int, needed: int, what: str) -> str:
+    """The warning for a step limit the robot cannot meet."""
+    return (f"max_steps ({max_steps}) is below the {needed} steps {what} takes at full speed: the robot "
+            f"cannot arrive; raise max_steps (e.g. --max-steps {2 * needed})")
 
 
 def field_names() -> list[str]:
@@ -723,7 +761,13 @@ def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file
         here = Path(scen_file).parent
         map_path = str(next((p for p in (here / named, here / named.name) if _exists(p)), here / named))
     grid = maps.load_map(map_path)
-    start, goal = maps.select_scen(entries, index, grid.blocked).endpoints()
+    entry = maps.select_scen(entries, index, grid.blocked)
+    start, goal = entry.endpoints()
+    own = "start" not in changes and "goal" not in changes
     changes.setdefault("start", start)
     changes.setdefault("goal", goal)
+    if own:
+        # The line's own problem: its optimum and bucket are reported beside the episode.
+        changes.setdefault("optimal_length", entry.optimal_length)
+        changes.setdefault("bucket", entry.bucket)
     return with_map(changes, map_path)
