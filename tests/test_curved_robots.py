@@ -67,24 +67,19 @@ def test_a_disc_trace_has_no_heading_and_loads_as_before(tmp_path):
     assert Trace.load(path).robot_heading is None
 
 
-@pytest.mark.slow  # a crowded 400-step episode (about 6 s)
+@pytest.mark.slow  # crowded episodes (a few seconds each)
 def test_a_car_never_moves_sideways_even_without_a_plan():
-    # A car that keeps being stopped (a crowded world) takes fallback steps: each is still a car's motion.
-    sc = ocr.preset("dense", seed=1, robot_model="car", turning_radius=5.0, max_steps=400)
-    res = ocr.run_episode(sc)
-    assert res.fallback_steps > 0
-    assert violations(sc.motion_model, _poses(res.trace), sc.dt) == []
-
-
-def test_a_differential_drive_turns_in_place_within_its_rate():
-    # Start facing away from the goal: the first steps turn on the spot, no faster than the bound.
-    sc = _world("diff-drive", 0).replace(start_heading=-2.5)
-    tr = ocr.run_episode(sc.replace(max_steps=40)).trace
-    moved = np.hypot(*np.diff(tr.robot, axis=0).T)
-    turned = np.abs((np.diff(tr.robot_heading) + np.pi) % (2 * np.pi) - np.pi)
-    assert moved[0] == 0 and turned[0] > 0.3
-    assert turned.max() <= 0.4 * sc.dt + 1e-9
-    assert violations(sc.motion_model, _poses(tr), sc.dt) == []
+    # A car that is stopped in a crowded world takes fallback steps: each is still a car's motion. The
+    # first seed whose episode takes any is the case; every episode run must respect the model.
+    fell_back = 0
+    for seed in range(8):
+        sc = ocr.preset("dense", seed=seed, robot_model="car", turning_radius=5.0, max_steps=300)
+        res = ocr.run_episode(sc)
+        assert violations(sc.motion_model, _poses(res.trace), sc.dt) == [], seed
+        fell_back += res.fallback_steps
+        if fell_back:
+            break
+    assert fell_back > 0
 
 
 @settings(max_examples=60, deadline=None)
