@@ -360,6 +360,15 @@ class Budget:
             ob.PlannerTerminationCondition(stop), timed)
 
 
+def set_box(space, lower, upper) -> None:
+    """Bound the (x, y) of an OMPL state space (2D real vector, SE2, Dubins, ...) to ``lower .. upper``."""
+    bounds = ob.RealVectorBounds(2)
+    for i in range(2):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+
+
 def seed_ompl(seed: int) -> None:
     """Reseed OMPL's RNG (``ou.RNG.setSeed``) for the OMPL objects built next, without its false alarm.
 
@@ -430,12 +439,19 @@ def attach_point(problem: PlanningProblem, p: ArrayLike, reach: float = 3.0) -> 
         return _attach_exact(problem, p, reach)
     if _roomy(problem.blocked, k, p.reshape(1, 2))[0]:
         return p
+    return _attach_on_rays(problem, p, reach, lambda pts: _roomy(problem.blocked, k, pts))
+
+
+def _attach_on_rays(problem: PlanningProblem, p: NDArray, reach: float,
+                    free: Callable[[NDArray], NDArray[np.bool_]]) -> NDArray[np.float64] | None:
+    """The nearest point on :func:`attach_point`'s rays from ``p`` within the bounds that ``free``
+    accepts ((M, 2) points -> (M,) bools) and an exactly valid straight motion joins to ``p``."""
     ang = np.arange(32) * (np.pi / 16)
     dist = np.arange(1, int(reach * 8) + 1) / 8.0
     pts = (p[None, None, :] + dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)[None]).reshape(-1, 2)
     lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
     pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
-    pts = pts[_roomy(problem.blocked, k, pts)]
+    pts = pts[free(pts)] if len(pts) else pts
     order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
     for q in pts[order[:64]]:
         if problem.segment_ok(p, q):
@@ -449,17 +465,7 @@ def _attach_exact(problem: PlanningProblem, p: NDArray, reach: float) -> NDArray
     valid = problem.static.validity_fn(problem.moving)
     if valid(p):
         return p
-    ang = np.arange(32) * (np.pi / 16)
-    dist = np.arange(1, int(reach * 8) + 1) / 8.0
-    pts = (p[None, None, :] + dist[:, None, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)[None]).reshape(-1, 2)
-    lo, hi = np.asarray(problem.lower), np.asarray(problem.upper)
-    pts = pts[np.all((pts >= lo) & (pts <= hi), axis=1)]
-    pts = pts[[valid(q) for q in pts]] if len(pts) else pts
-    order = np.argsort(np.hypot(*(pts - p).T), kind="stable")
-    for q in pts[order[:64]]:
-        if problem.segment_ok(p, q):
-            return q
-    return None
+    return _attach_on_rays(problem, p, reach, lambda pts: np.array([valid(q) for q in pts], dtype=bool))
 
 
 def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanResult:
@@ -484,11 +490,7 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     # Seed before any OMPL object exists: samplers built below draw from it.
     seed_ompl(seed)
     space = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
-    for i in range(2):
-        bounds.setLow(i, float(problem.lower[i]))
-        bounds.setHigh(i, float(problem.upper[i]))
-    space.setBounds(bounds)
+    set_box(space, problem.lower, problem.upper)
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(problem.static.validity_fn(problem.moving) if problem.lattice else
                                raster_validity_fn(problem.blocked, problem.cells_per_unit))

@@ -40,7 +40,15 @@ from ompl import geometric as og
 
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.kinematics import RobotModel, sample_curve, wrap
-from ompl_checkreset.planning import SIMPLIFIERS, Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
+from ompl_checkreset.planning import (
+    SIMPLIFIERS,
+    Budget,
+    PlannerConfig,
+    PlanStatus,
+    planner_spec,
+    seed_ompl,
+    set_box,
+)
 from validity.ompl_adapter import raster_validity_fn
 
 SE2_PLANNERS = ("RRT", "KPIECE1", "RRTstar")  # single-tree (module docstring)
@@ -105,11 +113,7 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
     sx, sy, sh = (float(v) for v in problem.start)
     seed_ompl(seed)
     space = model.state_space()
-    bounds = ob.RealVectorBounds(2)
-    for i in range(2):
-        bounds.setLow(i, float(problem.lower[i]))
-        bounds.setHigh(i, float(problem.upper[i]))
-    space.setBounds(bounds)
+    set_box(space, problem.lower, problem.upper)
     ss = og.SimpleSetup(space)
     near = problem.exact_free
 

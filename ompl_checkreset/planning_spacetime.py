@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from ompl import base as ob
 from ompl import geometric as og
 
-from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl
+from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl, set_box
 from validity.spacetime import TimedValidity
 
 log = logging.getLogger(__name__)
@@ -119,15 +119,11 @@ def solve_space_time(problem: SpaceTimeProblem, config: PlannerConfig, seed: int
 
     seed_ompl(seed)
     xy = ob.RealVectorStateSpace(2)
-    bounds = ob.RealVectorBounds(2)
     # Sample only where the robot can be within the horizon: far denser than the whole map.
     reach = v.max_speed * problem.horizon
     lo = tuple(float(max(problem.lower[i], start[i] - reach)) for i in range(2))
     hi = tuple(float(min(problem.upper[i], start[i] + reach)) for i in range(2))
-    for i in range(2):
-        bounds.setLow(i, lo[i])
-        bounds.setHigh(i, hi[i])
-    xy.setBounds(bounds)
+    set_box(xy, lo, hi)
     space = ob.SpaceTimeStateSpace(xy, float(v.max_speed))
     space.setTimeBounds(t0, t_end)
     si = ob.SpaceInformation(space)

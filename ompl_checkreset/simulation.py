@@ -99,7 +99,6 @@ class _Robot:
     wall_s: float = 0.0
     announced: tuple[NDArray, NDArray] | None = None
     headings: list[float] | None = None  # its heading at each instant, for a robot model that has one
-    pending_heading: float = 0.0  # the heading its policy chose for the next instant
     _last: object = None  # the last ``last_seen`` object and its steps (unchanged between observations)
     _last_steps: NDArray | None = None
 
@@ -235,6 +234,7 @@ class Simulation:
         max_step = sc.robot_speed * dt * (1 + 1e-9) + 1e-12
         n = len(self.world.positions)
         nxt = [r.position for r in self.robots]
+        nxt_heading: list[float | None] = [None] * len(self.robots)
         for a, r in enumerate(self.robots):
             if r.done:
                 continue
@@ -253,7 +253,7 @@ class Simulation:
             if r.headings is not None:
                 if heading is None:
                     raise RuntimeError(f"policy {r.policy.name} gave no heading for a {r.scenario.robot_model} robot")
-                r.pending_heading = heading
+                nxt_heading[a] = heading
             if self.fleet:
                 r.announced = r.policy.announced(t, r.position, step)
             # What the robot knew when it took step k: last sighting per obstacle (-1: never seen).
@@ -267,7 +267,7 @@ class Simulation:
                 r.position = nxt[a]
                 r.robots.append(r.position.copy())
                 if r.headings is not None:
-                    r.headings.append(r.pending_heading)
+                    r.headings.append(nxt_heading[a])
                 r.obstacles.append(obstacles)
                 if math.dist(r.position, r.scenario.goal) <= r.scenario.goal_tolerance:
                     r.done = True

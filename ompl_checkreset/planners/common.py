@@ -228,6 +228,17 @@ def string_pull(points: NDArray, clear: Callable[[NDArray, NDArray], bool]) -> N
     return pts[keep]
 
 
+def drop_repeats(points: NDArray) -> NDArray[np.float64]:
+    """``points`` without a vertex equal to the one before it (the last kept), and at least two
+    vertices (a single point twice): a path's ends attached at their cells' centres repeat them."""
+    pts = np.asarray(points, dtype=float)
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = np.any(np.diff(pts, axis=0) != 0, axis=1)
+    keep[-1] = True
+    pts = pts[keep]
+    return np.vstack([pts, pts]) if len(pts) == 1 else pts
+
+
 def polyline_length(points: Sequence[Sequence[float]] | NDArray) -> float:
     p = np.asarray(points, dtype=float)
     return float(np.hypot(*np.diff(p, axis=0).T).sum()) if len(p) > 1 else 0.0

@@ -53,6 +53,7 @@ from ompl_checkreset.planners.common import (
     RasterLine,
     RasterPlanner,
     centres_outside,
+    drop_repeats,
     string_pull,
 )
 
@@ -264,14 +265,7 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     if shorten:
         line = RasterLine(blocked, box)
         uw = string_pull(uw, lambda a, b: line.clear(a[0], a[1], b[0], b[1]))
-    # Drop repeated points (the start or goal at its cell's centre).
-    keep = np.ones(len(uw), dtype=bool)
-    keep[1:] = np.any(np.diff(uw, axis=0) != 0, axis=1)
-    keep[-1] = True
-    uw = uw[keep]
-    if len(uw) == 1:
-        uw = np.vstack([uw, uw])
-    return uw / k + o
+    return drop_repeats(uw) / k + o  # the start or goal at its cell's centre
 
 
 class GridSearch(RasterPlanner):

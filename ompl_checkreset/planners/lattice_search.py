@@ -24,7 +24,15 @@ from numpy.typing import NDArray
 from ompl import base as ob
 
 from ompl_checkreset.geometry import segments_hit_static
-from ompl_checkreset.planners.common import RasterLine, guarded, query_endpoints, set_solution, status, string_pull
+from ompl_checkreset.planners.common import (
+    RasterLine,
+    drop_repeats,
+    guarded,
+    query_endpoints,
+    set_solution,
+    status,
+    string_pull,
+)
 from ompl_checkreset.planners.grid_search import dilate, grid_path
 
 # How far from its start or goal the search looks for a node to join, cells.
@@ -86,14 +94,7 @@ def plan_on_lattice(sp, moving: NDArray[np.bool_], start: NDArray, goal: NDArray
 
     # The ends keep their attach segments (they need only the robot's radius); the rest is shortened.
     inner = string_pull(pts[1:-1], clear)
-    pts = np.vstack([pts[:1], inner, pts[-1:]])
-    keep = np.ones(len(pts), dtype=bool)
-    keep[1:] = np.any(np.diff(pts, axis=0) != 0, axis=1)
-    keep[-1] = True
-    pts = pts[keep]
-    if len(pts) == 1:
-        pts = np.vstack([pts, pts])
-    return pts
+    return drop_repeats(np.vstack([pts[:1], inner, pts[-1:]]))
 
 
 class LatticeSearch(ob.Planner):

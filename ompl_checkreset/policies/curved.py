@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
+from ompl_checkreset.kinematics import wrap
 from ompl_checkreset.planning import PlannerConfig, PlanStatus
 from ompl_checkreset.planning_se2 import SE2Problem, check_se2_planner, solve_se2
 from ompl_checkreset.policies.base import PolicyStats
@@ -175,7 +176,7 @@ class DiffDriveReplanner(XYReplanner):
             d = b - a
             if np.hypot(*d) <= 1e-12:
                 continue
-            want = heading + float(wrap_angle(math.atan2(d[1], d[0]) - heading))
+            want = heading + float(wrap(math.atan2(d[1], d[0]) - heading))
             turn_steps = math.ceil(abs(want - heading) / rate - 1e-9)
             if turn_steps:
                 clock += turn_steps * sc.dt
@@ -191,11 +192,6 @@ class DiffDriveReplanner(XYReplanner):
             hh.append(heading)
         self.last_profile = (np.asarray(ht), np.asarray(hh))
         return Plan(np.asarray(knots, dtype=float), np.asarray(times, dtype=float), partial=False, marked=xy.marked)
-
-
-def wrap_angle(a: float) -> float:
-    """``a`` wrapped to ``[-pi, pi)``."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class CurvedCheckAndReset(CheckAndReset):
@@ -231,7 +227,7 @@ class CurvedCheckAndReset(CheckAndReset):
             self.heading = self._fallback_heading
         elif self._profile is not None:
             ht, hh = self._profile
-            self.heading = float(wrap_angle(float(np.interp(t + self.scenario.dt, ht, hh))))
+            self.heading = float(wrap(float(np.interp(t + self.scenario.dt, ht, hh))))
         return np.array([nxt[0], nxt[1], self.heading])
 
     def _adopt(self, t: float, plan: Plan) -> None:
