@@ -17,10 +17,12 @@ map seed 1): the map seed is the episode seed. Episodes take 10 to 60 s each on 
 from __future__ import annotations
 
 import argparse
+import csv
 import logging
 import math
 import statistics
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import ompl_checkreset as ocr
 from ompl_checkreset import maps
@@ -48,6 +50,23 @@ def shortest(sc: ocr.Scenario) -> float:
     return float(field[int(sc.start[1]), int(sc.start[0])])
 
 
+def episode(kind: str, width: int, speed: float, los: bool, s: int, limit: float, planner: str,
+            escape: str) -> tuple:
+    """One episode (map seed = seed): (collisions, cornered steps, reached, checks, steps/straight,
+    steps/shortest (inf: not arrived within ``limit`` times the shortest path), wall s, seed, steps)."""
+    logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
+    sc = world(kind, width, s, speed, los, s)
+    best = shortest(sc)
+    sc = sc.replace(max_steps=int(math.ceil(limit * best / (sc.robot_speed * sc.dt))))
+    t0 = time.perf_counter()
+    r = ocr.run_episode(sc, planner=planner, policy_config=CheckResetConfig(escape=escape))
+    sm = r.summary()
+    # Arrival over the straight line and the shortest path (inf: not within the limit).
+    steps = sm["steps"] if r.reached_goal else math.inf
+    return (r.collisions, sm["unsafe_steps"], r.reached_goal, r.checks, steps / r.straight_line, steps / best,
+            time.perf_counter() - t0, s, sm["steps"])
+
+
 def _median(rows: list[tuple], i: int) -> float:
     return statistics.median(x[i] for x in rows) if rows else math.nan
 
@@ -63,6 +82,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--modes", nargs="+", default=["off", "auto"], choices=["off", "on", "auto"],
                     help="CheckResetConfig.escape values run side by side (auto: the default)")
     ap.add_argument("--limit", type=float, default=3.0, help="step limit over the static shortest path")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes")
+    ap.add_argument("--rows", default=None,
+                    help="append one CSV row per episode (kind, width, speed, los, escape, seed, collisions, "
+                         "cornered, reached, checks, steps, steps/shortest, wall s)")
     args = ap.parse_args(argv)
     logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
     a, b = (int(x) for x in args.seeds.split(":"))
@@ -77,19 +100,19 @@ def main(argv: list[str] | None = None) -> None:
                 for los in los_modes:
                     limit = args.limit
                     for escape in args.modes:
+                        jobs = [(kind, width, speed, los, s, limit, args.planner, escape) for s in seeds]
+                        pool = ProcessPoolExecutor(args.jobs) if args.jobs > 1 else None
+                        done = (pool.map(episode, *zip(*jobs, strict=True)) if pool
+                                else (episode(*j) for j in jobs))
                         rows = []
-                        for s in seeds:
-                            sc = world(kind, width, s, speed, los, s)
-                            best = shortest(sc)
-                            sc = sc.replace(max_steps=int(math.ceil(limit * best / (sc.robot_speed * sc.dt))))
-                            t0 = time.perf_counter()
-                            r = ocr.run_episode(sc, planner=args.planner,
-                                                policy_config=CheckResetConfig(escape=escape))
-                            sm = r.summary()
-                            # Arrival over the straight line and the shortest path (inf: not within the limit).
-                            steps = sm["steps"] if r.reached_goal else math.inf
-                            rows.append((r.collisions, sm["unsafe_steps"], r.reached_goal, r.checks,
-                                         steps / r.straight_line, steps / best, time.perf_counter() - t0))
+                        for x in done:  # each row written as it comes, so a long run can be read while it runs
+                            rows.append(x)
+                            if args.rows:
+                                with open(args.rows, "a", newline="") as f:
+                                    csv.writer(f).writerow([kind, width, speed, int(los), escape, x[7], x[0], x[1],
+                                                            int(x[2]), x[3], x[8], f"{x[5]:.4f}", f"{x[6]:.1f}"])
+                        if pool:
+                            pool.shutdown()
                         reached = [x for x in rows if x[2]]
                         within = sum(1 for x in rows if x[5] <= 1.5)
                         print(f"{kind} {width} {speed:g} {'on' if los else 'off'} {escape:>3} | {len(rows)} "
