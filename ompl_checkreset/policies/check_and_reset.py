@@ -256,6 +256,9 @@ class CheckAndReset:
         self._marked_peers = 0  # other robots marked where they are in the latest planning raster
         self._last_unsafe = -np.inf
         self._last_short = -np.inf
+        # Keep the current plan when a replan fails (``_replan``): only with line of sight in walled worlds,
+        # where the loop replans every few steps (elsewhere the recorded traces keep their behaviour).
+        self._keep_on_failure = bool(sc.line_of_sight and sc.blocked.any())
 
     # -- what the runner and the fleet see ------------------------------------
 
@@ -376,7 +379,15 @@ class CheckAndReset:
                 self._revisit_at = t + PEER_REVISIT_STEPS * self.scenario.dt if self._marked_peers else np.inf
             return
         self.stats.failed_plans += 1
-        self._drop_plan()
+        if self._keep_on_failure and self._plan is not None:
+            # With line of sight a replan follows almost every check, so a sampling planner's
+            # failures (a maze, a tight budget) would send the robot on fallback steps toward the
+            # straight-line goal, away along the maze. The plan it had still leads to the goal: keep
+            # it, rescanned against the new belief (its steps are taken only under the same footprint
+            # rule as any plan's), and retry after the back-off.
+            self._update_conflict()
+        else:
+            self._drop_plan()
         # Back off: while the way stays blocked, a failing solve every step
         # would cost a full planning budget per step. Retry after 1, 2, 4 ...
         # up to max_retry_steps steps; the fallback keeps the robot safe meanwhile.
