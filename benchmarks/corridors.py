@@ -53,7 +53,8 @@ def shortest(sc: ocr.Scenario) -> float:
 def episode(kind: str, width: int, speed: float, los: bool, s: int, limit: float, planner: str,
             escape: str) -> tuple:
     """One episode (map seed = seed): (collisions, cornered steps, reached, checks, steps/straight,
-    steps/shortest (inf: not arrived within ``limit`` times the shortest path), wall s, seed, steps)."""
+    steps/shortest (inf: not arrived within ``limit`` times the shortest path), wall s, seed, steps, failed plans,
+    fallback steps)."""
     logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
     sc = world(kind, width, s, speed, los, s)
     best = shortest(sc)
@@ -64,7 +65,7 @@ def episode(kind: str, width: int, speed: float, los: bool, s: int, limit: float
     # Arrival over the straight line and the shortest path (inf: not within the limit).
     steps = sm["steps"] if r.reached_goal else math.inf
     return (r.collisions, sm["unsafe_steps"], r.reached_goal, r.checks, steps / r.straight_line, steps / best,
-            time.perf_counter() - t0, s, sm["steps"])
+            time.perf_counter() - t0, s, sm["steps"], r.failed_plans, r.fallback_steps)
 
 
 def _median(rows: list[tuple], i: int) -> float:
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--jobs", type=int, default=1, help="worker processes")
     ap.add_argument("--rows", default=None,
                     help="append one CSV row per episode (kind, width, speed, los, escape, seed, collisions, "
-                         "cornered, reached, checks, steps, steps/shortest, wall s)")
+                         "cornered, reached, checks, steps, steps/shortest, wall s, failed plans, fallback steps)")
     args = ap.parse_args(argv)
     logging.getLogger("ompl_checkreset").setLevel(logging.ERROR)
     a, b = (int(x) for x in args.seeds.split(":"))
@@ -110,7 +111,8 @@ def main(argv: list[str] | None = None) -> None:
                             if args.rows:
                                 with open(args.rows, "a", newline="") as f:
                                     csv.writer(f).writerow([kind, width, speed, int(los), escape, x[7], x[0], x[1],
-                                                            int(x[2]), x[3], x[8], f"{x[5]:.4f}", f"{x[6]:.1f}"])
+                                                            int(x[2]), x[3], x[8], f"{x[5]:.4f}", f"{x[6]:.1f}",
+                                                            x[9], x[10]])
                         if pool:
                             pool.shutdown()
                         reached = [x for x in rows if x[2]]
