@@ -50,6 +50,8 @@ SLOW: dict[str, str] = {
         "the vectorised world against the reference loop over many steps, 20 s",
     "tests/test_bench.py::test_bad_dask_address_is_a_config_error": "waits out Dask's 20 s connection timeout",
     "tests/test_bench.py::test_dask_gives_the_rows_of_the_local_pool": "starts a local Dask cluster, 10 to 20 s",
+    "tests/test_bench.py::test_a_worker_stopped_from_outside_interrupts_the_sweep_and_leaves_no_row":
+        "a maze episode stopped from outside, then a dense sweep twice, about 10 s",
     "tests/test_scenario.py::test_loaded_toml_scenario_runs_safely": "a whole episode and its independent audit",
     "tests/test_obstacle_sizes.py::test_cli_ranges": "a whole dense episode in a subprocess, 15 s",
     "tests/test_risk_footprints.py::test_risk_episodes_check_less_and_record_their_model":

@@ -9,6 +9,7 @@ import signal
 import sqlite3
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -257,3 +258,80 @@ def test_sweep_takes_scenario_objects():
     assert rows[1]["checks"] == direct["checks"] and rows[1]["path_length"] == direct["path_length"]
     with pytest.raises(ConfigError, match="two scenarios"):
         sweep("RRTConnect", scenarios=[sc, sc], seeds="0:1")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
+
+
+# A supervisor that starts one worker, hands it a long job, says the worker's pid and waits.
+SUPERVISOR = """
+import json, sys, time
+from dataclasses import asdict
+from ompl_checkreset.bench.runner import resolve_scenario
+from ompl_checkreset.bench.worker import Job, Worker
+sc = resolve_scenario(sys.argv[1])
+job = Job("slow", "RRTConnect", "check-and-reset", 0, {k: v for k, v in sc.to_dict().items() if v is not None})
+w = Worker()
+w._start()
+w._proc.stdin.write((json.dumps(asdict(job)) + "\\n").encode())
+print(w._proc.pid, flush=True)
+time.sleep(600)
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states from Linux /proc")
+def test_a_worker_exits_when_its_supervisor_is_killed(tmp_path):
+    # SIGKILL gives the supervisor no chance to close its worker: the worker must notice on its own,
+    # mid-episode (a robot this slow needs over ten thousand steps, far longer than the wait below).
+    slow = tmp_path / "slow.toml"
+    slow.write_text('preset = "paper"\nrobot_speed = 0.02\nmax_steps = 200000\n')
+    proc = subprocess.Popen([sys.executable, "-c", SUPERVISOR, str(slow)], stdout=subprocess.PIPE, text=True)
+    worker = int(proc.stdout.readline())
+    time.sleep(1.0)
+    assert _alive(worker), "the worker should be busy with its episode"
+    proc.kill()
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 5  # the worker polls every ORPHAN_POLL_S
+    while time.monotonic() < deadline and _alive(worker):
+        time.sleep(0.1)
+    alive = _alive(worker)
+    if alive:
+        os.kill(worker, signal.SIGKILL)
+    assert not alive, "a worker outlived its killed supervisor"
+
+
+def test_a_worker_stopped_from_outside_interrupts_the_sweep_and_leaves_no_row(tmp_path, monkeypatch):
+    from ompl_checkreset.bench import worker as worker_mod
+    from ompl_checkreset.bench.runner import resolve_scenario
+    from ompl_checkreset.bench.worker import Job, Worker, WorkerInterrupted
+
+    plain = {k: v for k, v in resolve_scenario("maze").to_dict().items() if v is not None}
+    job = Job("maze", "RRTConnect", "check-and-reset", 0, plain)
+    w = Worker()
+    w._start()
+    threading.Timer(1.0, os.kill, args=(w._proc.pid, signal.SIGTERM)).start()
+    with pytest.raises(WorkerInterrupted, match="SIGTERM"):
+        w.run(job, timeout_s=120)
+    w.close()
+    assert signal.SIGKILL not in worker_mod.OUTSIDE_SIGNALS  # the OOM killer's signal stays a crash
+    # Inside a sweep the interruption ends the sweep as Ctrl-C does, and the job has no row to skip.
+    out = tmp_path / "sweep"
+    real_run = Worker.run
+
+    def stopped(self, job, timeout_s):
+        if job.seed == 1:
+            raise WorkerInterrupted("worker killed by SIGTERM")
+        return real_run(self, job, timeout_s)
+
+    monkeypatch.setattr(Worker, "run", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        sweep("RRTConnect", scenarios="dense", seeds="0:2", out=out)
+    monkeypatch.undo()
+    assert [r["seed"] for r in ResultsFile(out / "results.csv").read()] == [0]
+    rows = sweep("RRTConnect", scenarios="dense", seeds="0:2", out=out)
+    assert [(r["seed"], r["status"]) for r in rows] == [(0, "ok"), (1, "ok")]

@@ -7,6 +7,12 @@ corrupt the protocol. The parent (:class:`Worker`) reads each answer with a
 deadline: no answer in time means ``timeout`` (the worker is killed), end of
 file means ``crashed`` (the worker died; its signal is named). A worker that
 died is replaced before the next job.
+
+A worker stopped from outside (SIGTERM, SIGHUP or SIGINT: the sweep was being
+killed, not the episode failing) raises :class:`WorkerInterrupted` instead of
+giving a ``crashed`` row, so a resumed sweep runs that episode again. A worker
+whose supervisor died (killed with SIGKILL, say) exits on its own within
+:data:`ORPHAN_POLL_S`.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -26,6 +33,14 @@ from ompl_checkreset.bench.table import Row, make_row
 
 READY = "ready"
 STARTUP_TIMEOUT_S = 120.0
+ORPHAN_POLL_S = 0.5
+# Signals that stop a worker from outside; no episode raises them itself.
+OUTSIDE_SIGNALS = frozenset({signal.SIGTERM, signal.SIGHUP, signal.SIGINT})
+
+
+class WorkerInterrupted(KeyboardInterrupt):
+    """A worker was stopped by a signal from outside: the sweep is interrupted (as by Ctrl-C);
+    the episode it was running has no row and runs again when the sweep resumes."""
 
 
 @dataclass(frozen=True)
@@ -64,10 +79,19 @@ def run_job(job: Job) -> Row:
     return make_row(job.key, "ok", summary=result.summary(), elapsed_s=time.perf_counter() - t0)
 
 
+def _exit_when_orphaned(parent: int) -> None:
+    """Exit this process once its supervisor is gone (re-parented), even mid-episode: an episode
+    no one will read must not keep a core busy."""
+    while os.getppid() == parent:
+        time.sleep(ORPHAN_POLL_S)
+    os._exit(0)
+
+
 def serve() -> None:
     """The worker's main loop (stdin jobs, private-stdout rows)."""
     # Ctrl-C reaches the whole process group; the parent decides, workers carry on until killed.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_exit_when_orphaned, args=(os.getppid(),), daemon=True).start()
     proto = os.fdopen(os.dup(1), "w", buffering=1)
     os.dup2(2, 1)
     sys.stdout = sys.stderr
@@ -158,6 +182,9 @@ class Worker:
         if line is None:
             self._proc.wait()
             why = _signal_text(self._proc.returncode)
+            if self._proc.returncode is not None and -self._proc.returncode in OUTSIDE_SIGNALS:
+                self.close()
+                raise WorkerInterrupted(why)
             tail = self._stderr_tail()
             self.close()
             return make_row(job.key, "crashed", error=why + (f"; last output: {tail}" if tail else ""),
