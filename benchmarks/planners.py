@@ -23,8 +23,6 @@ from pathlib import Path
 from ompl_checkreset.bench import sweep
 from ompl_checkreset.planning import PLANNERS
 
-SKIPPED = {"PRMstar": "each solve runs its whole wall-clock budget: about 200 s per episode"}
-
 
 def _timed_sweep(planners: list[str], seeds: str, jobs: int) -> float:
     with tempfile.TemporaryDirectory() as d:
@@ -46,10 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=2, help="scaling: jobs-1/jobs-2 pairs to run")
     args = ap.parse_args(argv)
     seeds = f"0:{args.seeds}"
-    # PRMstar is left out: stopped by wall clock only (threaded) and optimising, every
-    # solve runs its whole 10 s budget, so an episode of ~20 replans exceeds the 120 s timeout
-    # (it did on the seeds tried: docs/planners.md).
-    working = [n for n, s in PLANNERS.items() if not s.crashes and n not in SKIPPED]
+    # Every planner that does not crash; PRMstar's 0.5 s per solve keeps its episodes near 5 s.
+    working = [n for n, s in PLANNERS.items() if not s.crashes]
 
     if not args.skip_comparison:
         t = time.perf_counter()
