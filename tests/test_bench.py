@@ -335,3 +335,12 @@ def test_a_worker_stopped_from_outside_interrupts_the_sweep_and_leaves_no_row(tm
     assert [r["seed"] for r in ResultsFile(out / "results.csv").read()] == [0]
     rows = sweep("RRTConnect", scenarios="dense", seeds="0:2", out=out)
     assert [(r["seed"], r["status"]) for r in rows] == [(0, "ok"), (1, "ok")]
+
+
+def test_a_huge_seed_range_from_python_is_refused_before_it_is_spelled_out():
+    t0 = time.perf_counter()
+    with pytest.raises(ConfigError, match="seeds.*at most"):
+        sweep("RRTConnect", scenarios="dense", seeds=range(10**12))
+    assert time.perf_counter() - t0 < 5  # joining 10**12 seeds would take hours
+    with pytest.raises(ConfigError, match="seeds"):
+        sweep("RRTConnect", scenarios="dense", seeds=iter([]))

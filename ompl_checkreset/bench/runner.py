@@ -6,6 +6,7 @@ Re-exported by :mod:`ompl_checkreset.bench`, which documents the whole.
 
 from __future__ import annotations
 
+import itertools
 import queue
 import sys
 import threading
@@ -278,7 +279,14 @@ def sweep(
 
     planner_names = parse_planners(planners)
     policy_names = _names("policies", policies, POLICIES)
-    seed_list = parse_seeds(seeds) if isinstance(seeds, str) else parse_seeds(",".join(str(int(s)) for s in seeds))
+    if isinstance(seeds, str):
+        seed_list = parse_seeds(seeds)
+    else:
+        # At most one seed past the limit is taken, so range(10**12) is refused without being joined.
+        taken = list(itertools.islice(seeds, MAX_SEEDS + 1))
+        if len(taken) > MAX_SEEDS:
+            raise ConfigError("seeds", f"must be at most {MAX_SEEDS} seeds, got more")
+        seed_list = parse_seeds(",".join(str(int(s)) for s in taken))
     if isinstance(scenarios, Scenario):
         scenarios = [scenarios]
     if not isinstance(scenarios, str) and any(isinstance(s, Scenario) for s in scenarios):
