@@ -338,9 +338,23 @@ def test_a_worker_stopped_from_outside_interrupts_the_sweep_and_leaves_no_row(tm
 
 
 def test_a_huge_seed_range_from_python_is_refused_before_it_is_spelled_out():
-    t0 = time.perf_counter()
+    from ompl_checkreset.limits import MAX_SEEDS
+
+    taken = []
+
+    def endless():
+        i = 0
+        while True:
+            if len(taken) > MAX_SEEDS + 1:
+                raise AssertionError("the sweep kept taking seeds past the limit")
+            taken.append(i)
+            yield i
+            i += 1
+
+    with pytest.raises(ConfigError, match="seeds.*at most"):
+        sweep("RRTConnect", scenarios="dense", seeds=endless())
+    assert len(taken) == MAX_SEEDS + 1
     with pytest.raises(ConfigError, match="seeds.*at most"):
         sweep("RRTConnect", scenarios="dense", seeds=range(10**12))
-    assert time.perf_counter() - t0 < 5  # joining 10**12 seeds would take hours
     with pytest.raises(ConfigError, match="seeds"):
         sweep("RRTConnect", scenarios="dense", seeds=iter([]))
