@@ -114,7 +114,7 @@ def test_a_failed_replan_keeps_following_the_plan(seed):
 
 def test_keeping_the_plan_saves_fallback_steps():
     k, d = _run_failing(_walled(0), True).result(), _run_failing(_walled(0), False).result()
-    assert k.fallback_steps < d.fallback_steps and k.checks < d.checks  # measured: 19 < 35 and 23 < 35
+    assert k.fallback_steps < d.fallback_steps and k.checks < d.checks  # measured: 13 < 35 and 19 < 35
 
 
 @pytest.mark.slow

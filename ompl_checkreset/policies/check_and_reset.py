@@ -308,6 +308,8 @@ class CheckAndReset:
             self._check(robot, sensor)
         if t >= self._retry_at - _EPS:
             self._replan(t, robot)
+        elif stale and self._keep_on_failure and self._plan is not None:
+            self._update_conflict()  # a plan kept through a failed replan, against what this check saw
         if self._go(t, robot):
             return position_at(self._plan.knots, self._plan.times, t + dt)
         self.stats.fallback_steps += 1
@@ -452,8 +454,9 @@ class CheckAndReset:
         counters = (self.stats.failed_plans, self._failures, self._retry_at)
         left = polyline_length(self._plan.remaining(t, robot)[0])
         self._replan(t, robot)
-        if self._plan is None or polyline_length(self._plan.knots) >= left - 1e-6 or not self._safe_for_step(t):
-            if self._plan is not None:
+        fresh = self._plan is not None and self._plan is not old[0]  # a failed replan may keep the old plan
+        if not fresh or polyline_length(self._plan.knots) >= left - 1e-6 or not self._safe_for_step(t):
+            if fresh:
                 self.stats.plans.pop()  # never followed
             self._plan, self._conflict_time = old
             self.stats.failed_plans, self._failures, self._retry_at = counters
