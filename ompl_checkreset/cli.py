@@ -92,6 +92,8 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scen", metavar="FILE", help="Moving AI .scen file: start and goal from one of its lines")
     p.add_argument("--scen-index", type=int, metavar="K", help="line of --scen to use (0-based, default 0)")
     p.add_argument("--map-seed", type=int, metavar="N", help="seed of a generated map (--preset maze or rooms)")
+    p.add_argument("--units", help="unit of every length, speed and point: cells (default) or m (metres in the "
+                   "map frame of a ROS .yaml map, as RViz shows them; docs/maps.md)")
     p.add_argument("--obstacles", type=int, help="number of moving obstacles")
     p.add_argument("--obstacle-speed", type=float, help="obstacle speed bound, cells per time unit")
     p.add_argument("--robot-speed", type=float, help="robot speed, cells per time unit")
@@ -209,7 +211,7 @@ _FIELDS = {
     "robot_radius": "robot_radius", "obstacle_radius": "obstacle_radius", "sensor_range": "sensor_range",
     "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
     "robot": "robot_model", "turning_radius": "turning_radius", "start_heading": "start_heading",
-    "max_turn_rate": "max_turn_rate",
+    "max_turn_rate": "max_turn_rate", "units": "units",
 }
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
 
@@ -242,7 +244,9 @@ def _print_human(summary: dict) -> None:
     if s["detours"] or s["waits"] or s["slowdowns"]:
         print(f"  avoided checks {s['detours']} detours, {s['waits']} waits, {s['slowdowns']} slowdowns")
     ratio = s["path_length"] / s["straight_line"] if s["straight_line"] > 0 else math.nan
-    print(f"  path length    {s['path_length']:.1f} cells ({ratio:.3f} x straight line {s['straight_line']:.1f})")
+    unit, digits = ("m", 3) if s.get("units") == "m" else ("cells", 1)
+    print(f"  path length    {s['path_length']:.{digits}f} {unit} ({ratio:.3f} x straight line "
+          f"{s['straight_line']:.{digits}f})")
     print(f"  cost           {s['cost']:.1f} (the scenario's cost model: checks, time, path, collisions)")
     print(f"  planning time  {s['planning_time_s']:.3f} s   wall time {s['wall_time_s']:.3f} s")
 

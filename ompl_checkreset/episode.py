@@ -132,8 +132,9 @@ def run_episode(
     """
     config = policy_config_for(policy, policy_config)  # a bad name or config fails before anything runs
     pconf = planner_config(planner, refuse_known_crashes, getattr(config, "planning", "xy"), scenario.robot_model)
-    check_reachable(scenario, scenario.start, scenario.goal, pconf, getattr(config, "cells_per_unit", None))
-    for w in scenario.warnings() + step_limit_warnings(scenario, pconf.margin,
+    cells = scenario.in_cells()  # a scenario in metres runs in cells (Simulation converts it too)
+    check_reachable(cells, cells.start, cells.goal, pconf, getattr(config, "cells_per_unit", None))
+    for w in scenario.warnings() + step_limit_warnings(cells, pconf.margin,
                                                        getattr(config, "cells_per_unit", 2)):
         log.warning(w)
 

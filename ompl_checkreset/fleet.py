@@ -81,8 +81,12 @@ def fleet_of(scenario: Scenario, robots: int | None = None) -> tuple[Pair, ...]:
     """The fleet to run: the scenario's own ``robots`` list, or ``robots`` robots laid out crossing.
 
     Raises :class:`ConfigError` (field ``robots``) when both are given and disagree,
-    or when a generated start or goal lies in a wall.
+    or when a generated start or goal lies in a wall. In the scenario's units.
     """
+    if scenario.units != "cells" and scenario.robots is None:
+        f = scenario.frame
+        return tuple((tuple(f.to_metres(a).tolist()), tuple(f.to_metres(b).tolist()))
+                     for a, b in fleet_of(scenario.in_cells(), robots))
     if scenario.robots is not None:
         if robots is not None and robots != len(scenario.robots):
             raise ConfigError("robots", f"the scenario lists {len(scenario.robots)} robots; "
@@ -105,11 +109,15 @@ def _configs(planner, policy_config, refuse_known_crashes: bool) -> tuple[Planne
     return planner_config(planner, refuse_known_crashes, config.planning), config
 
 
-def _check_inputs(scenario: Scenario, pairs: Sequence[Pair], pconf: PlannerConfig) -> None:
-    """As ``run_episode`` does before simulating: every robot's goal reachable, advisories logged."""
+def _check_inputs(scenario: Scenario, pairs: Sequence[Pair], pconf: PlannerConfig, cells_per_unit: int) -> None:
+    """As ``run_episode`` does before simulating: every robot's goal reachable (on the robots' own planning
+    raster, ``cells_per_unit``), advisories logged."""
+    cells, f = scenario.in_cells(), scenario.frame
     for i, (s, g) in enumerate(pairs):
+        if scenario.units != "cells":
+            s, g = f.to_cells(s), f.to_cells(g)
         try:
-            check_reachable(scenario, s, g, pconf)
+            check_reachable(cells, s, g, pconf, cells_per_unit)
         except ConfigError as e:
             raise ConfigError("robots", f"robot {i}: {e.message}") from None
     for w in scenario.warnings():
@@ -146,8 +154,8 @@ def run_fleet(
             laid out by :func:`crossing_layout` (robot 0 keeps the
             scenario's start and goal).
         share: whether a check by one robot is shared with the others.
-        comm_range: a shared check reaches only robots within this many cells
-            of the robot that took it (``inf``: all).
+        comm_range: a shared check reaches only robots within this distance
+            of the robot that took it (the scenario's units; ``inf``: all).
         policy_config: every robot's :class:`CheckResetConfig`.
         recording: a ``rerun.RecordingStream``: every robot with its own colour and plan;
             also written when the episode raises.
@@ -156,7 +164,7 @@ def run_fleet(
         raise ConfigError("comm_range", f"must be > 0 cells (inf: unlimited), got {comm_range!r}")
     pconf, config = _configs(planner, policy_config, refuse_known_crashes)
     pairs = fleet_of(scenario, robots)
-    _check_inputs(scenario, pairs, pconf)
+    _check_inputs(scenario, pairs, pconf, config.cells_per_unit)
     observers = [Recorder(recording)] if recording is not None else []
     # A fleet of one is still a fleet here (robot 0's result is what run_episode gives).
     sim = _simulation(scenario, pconf, config, pairs, None, share, comm_range, observers)
@@ -180,7 +188,7 @@ def run_alone(
     """Each robot of the fleet in the same world with no other robot (same seed streams as in the fleet)."""
     pconf, config = _configs(planner, policy_config, True)
     pairs = fleet_of(scenario, robots)
-    _check_inputs(scenario, pairs, pconf)
+    _check_inputs(scenario, pairs, pconf, config.cells_per_unit)
     out = []
     for i in range(len(pairs)):
         out.extend(_simulation(scenario, pconf, config, pairs, [i], False, math.inf).run().results())

@@ -58,11 +58,12 @@ class GridMap:
     Attributes:
         blocked: bool ``[height, width]``, ``True`` = blocked, read-only.
         source: the file it was read from.
-        resolution: metres per cell in the source (ROS); 1.0 for Moving AI. For
-            reference only: the simulator works in cells.
+        resolution: metres per cell in the source (ROS); 1.0 for Moving AI.
         origin: ``(x, y, yaw)`` of the map's lower-left pixel in the source's
-            frame (ROS); zeros for Moving AI. For reference only.
+            frame (ROS); zeros for Moving AI.
         name: the file's stem.
+        metric: whether ``resolution`` and ``origin`` are the file's (a ROS map): a
+            scenario on it may be given in metres (``Scenario.units``, docs/maps.md).
     """
 
     blocked: NDArray[np.bool_] = field(repr=False)
@@ -70,6 +71,7 @@ class GridMap:
     resolution: float = 1.0
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     name: str = ""
+    metric: bool = False
 
     def __post_init__(self) -> None:
         m = _as_map(self.blocked).copy()
@@ -345,7 +347,8 @@ def read_ros_map(path: str | Path) -> GridMap:
         image_path = p.parent / image_path
     pixels = _read_image(image_path, where)
     occ = ros_occupancy(pixels, mode=mode, negate=bool(negate), occupied_thresh=occupied, free_thresh=free)
-    return GridMap(occ != 0, source=str(p), resolution=resolution, origin=(x0, y0, yaw), name=p.stem)
+    return GridMap(occ != 0, source=str(p), resolution=resolution, origin=(x0, y0, yaw), name=p.stem,
+                   metric=True)
 
 
 def _read_image(path: Path, where: str) -> NDArray[np.uint8]:

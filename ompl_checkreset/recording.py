@@ -167,7 +167,7 @@ def _legible(radius: ArrayLike, trace: Trace, kind: str) -> np.ndarray:
     """Radii at true size (cells) where that is at least ``_MIN_PT[kind]`` UI points on a world view of the
     whole map at 1280 x 800, else that minimum in UI points (Rerun reads a negative radius as UI points)."""
     r = np.asarray(radius, dtype=np.float32)
-    points_per_cell = _VIEW_POINTS / max(trace.static_map.shape)
+    points_per_cell = _VIEW_POINTS / (max(trace.static_map.shape) * (trace.resolution or 1.0))  # per unit
     return np.where(r * points_per_cell >= _MIN_PT[kind], r, np.float32(rr.Radius.ui_points(_MIN_PT[kind])))
 
 
@@ -211,6 +211,12 @@ def _record_world(trace: Trace, rec: rr.RecordingStream, root: str) -> None:
     n = trace.obstacles.shape[1]
     rec.log(f"{root}world", rr.AnnotationContext(_MAP_CLASSES), static=True)
     rec.log(f"{root}world/map", rr.SegmentationImage(trace.static_map.astype(np.uint8)), static=True)
+    if trace.resolution is not None:
+        # A trace in metres: the map's pixels (one per cell) placed where the map frame puts them.
+        ox, oy, yaw = (float(v) for v in trace.origin)
+        rec.log(f"{root}world/map", rr.Transform3D(translation=[ox, oy, 0.0], scale=trace.resolution,
+                                                   rotation=rr.RotationAxisAngle(axis=[0, 0, 1], radians=yaw)),
+                static=True)
     if n:
         rec.send_columns(
             f"{root}world/obstacles",

@@ -56,6 +56,8 @@ class EpisodeResult:
             (``Scenario.optimal_length``, ``Scenario.bucket``; ``None`` otherwise).
         path_over_optimal: ``path_length / optimal_length`` when the goal was reached and the
             optimum is known and positive, else ``None`` (below 1 is possible: docs/maps.md).
+        units: the unit of ``path_length``, ``straight_line``, ``optimal_length`` and of the
+            trace: the scenario's, ``"cells"`` or ``"m"`` (``Scenario.units``).
     """
 
     outcome: Outcome
@@ -83,12 +85,23 @@ class EpisodeResult:
     optimal_length: float | None = None
     bucket: int | None = None
     path_over_optimal: float | None = None
+    units: str = "cells"
     planning_times_s: tuple[float, ...] = field(repr=False, default=(), compare=False)
     trace: Trace | None = field(repr=False, default=None, compare=False)
 
     @property
     def reached_goal(self) -> bool:
         return self.outcome is Outcome.REACHED
+
+    def to_metres(self, frame) -> EpisodeResult:
+        """This result (in cells) in metres of ``frame`` (a :class:`~ompl_checkreset.units.MapFrame`); ratios,
+        counts and times are the same in both."""
+        from dataclasses import replace
+
+        m = frame.length_to_metres
+        return replace(self, path_length=m(self.path_length), straight_line=m(self.straight_line),
+                       optimal_length=None if self.optimal_length is None else m(self.optimal_length), units="m",
+                       trace=None if self.trace is None else self.trace.to_metres(frame))
 
     def summary(self) -> dict:
         """The JSON summary: plain values, no trace."""

@@ -103,6 +103,13 @@ class Scenario:
             octile grid agent's) and bucket, from its ``.scen`` line
             (:func:`build_scenario` sets them); ``None`` otherwise. Reported
             only (``EpisodeResult.path_over_optimal``), they change nothing.
+        units: ``"cells"`` (default) or ``"m"``: the unit of every length, speed and
+            point above (``width``, ``height`` and ``static_map`` are always the map's
+            cells). ``"m"`` needs ``resolution``: metres in the map frame, as RViz shows
+            them (:mod:`ompl_checkreset.units`, docs/maps.md "Metric maps").
+        resolution, origin: the map's metres per cell and the pose ``(x, y, yaw)`` of its
+            lower-left corner in the map frame (a ROS map's; ``None`` for maps in cells).
+            With ``units = "cells"`` they are kept for reference only.
     """
 
     name: str = "custom"
@@ -141,10 +148,16 @@ class Scenario:
     start_heading: float = 0.0
     optimal_length: float | None = None
     bucket: int | None = None
+    units: str = "cells"
+    resolution: float | None = None
+    origin: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         def fix(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
+
+        if self._check_units():
+            return  # in metres: validated as its conversion to cells
 
         for name in ("width", "height", "obstacle_count", "max_steps", "seed"):
             v = getattr(self, name)
@@ -253,6 +266,70 @@ class Scenario:
                 f"must be at most width * height = {self.width * self.height}, got {self.obstacle_count}",
             )
         self._check_robot_model()
+
+    def _check_units(self) -> bool:
+        """``units``, ``resolution`` and ``origin``; for a scenario in metres, the whole validation through its
+        conversion to cells (true then: nothing more to check)."""
+        from ompl_checkreset.units import UNITS, MapFrame, scenario_to_cells
+
+        if not isinstance(self.units, str) or self.units not in UNITS:
+            raise ConfigError("units", f"must be one of {', '.join(UNITS)}, got {quote(self.units)}")
+        res, origin = self.resolution, self.origin
+        if res is not None:
+            if isinstance(res, bool) or not isinstance(res, (int, float)) or not (math.isfinite(res) and res > 0):
+                raise ConfigError("resolution", f"must be a finite number > 0 (metres per cell), got {quote(res)}")
+            object.__setattr__(self, "resolution", float(res))
+        if origin is not None:
+            try:
+                o = tuple(float(v) for v in origin)
+            except (TypeError, ValueError):
+                o = ()
+            if len(o) != 3 or not all(math.isfinite(v) for v in o):
+                raise ConfigError("origin", f"must be (x, y, yaw), metres and radians, got {quote(origin)}")
+            object.__setattr__(self, "origin", o)
+        if self.units == "cells":
+            return False
+        if self.resolution is None:
+            raise ConfigError("units", "m needs a map with a resolution (a ROS map_server .yaml); a Moving AI map, "
+                              "a generated map or static_map rows are in cells: leave out units")
+        values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        values.update(units="cells")
+        try:
+            cells = Scenario(**scenario_to_cells(values, self.frame))
+        except ConfigError as e:
+            raise ConfigError(e.field, f"{e.message} (in cells of {self.resolution:g} m)") from None
+        object.__setattr__(self, "_cells", cells)
+        # Its own values, as given but of the types the cells version checked.
+        for name in ("goal_tolerance", "robot_radius", "obstacle_radius", "robot_speed", "obstacle_speed",
+                     "sensor_range", "spawn_clearance", "turning_radius", "start_heading", "risk_eps", "dt",
+                     "cost_per_check", "cost_per_time", "cost_per_length", "collision_penalty", "max_turn_rate"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        for name in ("width", "height", "obstacle_count", "max_steps", "seed", "line_of_sight", "static_map",
+                     "optimal_length", "bucket"):
+            object.__setattr__(self, name, getattr(cells, name))
+        for name in ("start", "goal"):
+            object.__setattr__(self, name, as_point(name, getattr(self, name)))
+        for name in ("obstacle_radius_range", "obstacle_speed_range", "obstacle_radii", "obstacle_speeds"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        if self.robots is not None:
+            from ompl_checkreset.units import _convert
+
+            object.__setattr__(self, "robots", _convert({"robots": self.robots}, MapFrame(1.0), True)["robots"])
+        return True
+
+    @property
+    def frame(self):
+        """The map frame (:class:`~ompl_checkreset.units.MapFrame`) when the map has a resolution, else ``None``."""
+        from ompl_checkreset.units import MapFrame
+
+        if self.resolution is None:
+            return None
+        return MapFrame(self.resolution, self.origin or (0.0, 0.0, 0.0))
+
+    def in_cells(self) -> Scenario:
+        """This scenario in cells, as the simulator runs it (itself when ``units`` is ``"cells"``)."""
+        return self if self.units == "cells" else self._cells  # type: ignore[attr-defined]
 
     def _check_robot_model(self) -> None:
         """The robot's motion model (ompl_checkreset.kinematics): what is built so far."""
@@ -434,6 +511,8 @@ class Scenario:
 
     def warnings(self) -> list[str]:
         """Advisories that are not errors (the run is allowed, the guarantee weakened)."""
+        if self.units != "cells":
+            return [f"{w} (in cells of {self.resolution:g} m)" for w in self.in_cells().warnings()]
         out = []
         if self.max_obstacle_speed >= self.robot_speed:
             which = ("obstacle_speeds" if self.obstacle_speeds is not None else
@@ -464,6 +543,8 @@ class Scenario:
             d["robots"] = [{"start": list(a), "goal": list(b)} for a, b in self.robots]
         if self.static_map is not None:
             d["static_map"] = ["".join("#" if b else "." for b in row) for row in self.static_map]
+        if self.origin is not None:
+            d["origin"] = list(self.origin)
         return d
 
 
@@ -596,16 +677,22 @@ def parse_static_map(rows: Any) -> NDArray[np.bool_]:
     return np.array([[c != "." for c in r] for r in rows], dtype=bool)
 
 
-def with_map(changes: dict[str, Any], path: str | Path) -> dict[str, Any]:
-    """``changes`` plus the static map read from ``path`` (its size too; start and goal
-    near opposite corners unless ``changes`` gives them)."""
+def with_map(changes: dict[str, Any], path: str | Path, units: str = "cells") -> dict[str, Any]:
+    """``changes`` plus the static map read from ``path`` (its size, a ROS map's resolution and origin too;
+    start and goal near opposite corners unless ``changes`` gives them, in ``changes["units"]``, else ``units``)."""
     from ompl_checkreset import maps
+    from ompl_checkreset.units import MapFrame
 
     grid = maps.load_map(path)
     out = dict(changes, static_map=grid.blocked, width=grid.width, height=grid.height)
+    # A map in cells (Moving AI) clears the resolution a scenario may have had from a ROS map.
+    out.update(resolution=grid.resolution if grid.metric else None, origin=grid.origin if grid.metric else None)
     out.setdefault("name", grid.name or Path(path).stem)
     if "start" not in out or "goal" not in out:
         start, goal = maps.default_endpoints(grid.blocked)
+        if out.get("units", units) == "m" and grid.metric:
+            frame = MapFrame(grid.resolution, grid.origin)
+            start, goal = (tuple(float(v) for v in frame.to_metres(p)) for p in (start, goal))
         out.setdefault("start", start)
         out.setdefault("goal", goal)
     return out
@@ -725,7 +812,7 @@ def build_scenario(
     if map_file or scen_file:
         if resized:
             raise ConfigError("width", "a map file sets the world's size; leave out --width and --height")
-        return sc.replace(**_map_changes(changes, map_file, scen_file, scen_index))
+        return sc.replace(**_map_changes(changes, map_file, scen_file, scen_index, sc.units))
     if resized and "goal" not in changes:
         # A resized world keeps the goal in the corner opposite the start.
         w, h = changes.get("width", sc.width), changes.get("height", sc.height)
@@ -744,13 +831,13 @@ def _exists(p: Path) -> bool:
 
 
 def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file: str | Path | None,
-                 scen_index: int | None) -> dict[str, Any]:
+                 scen_index: int | None, units: str = "cells") -> dict[str, Any]:
     """``changes`` plus those of the map file and the ``.scen`` line (start and goal from the line unless given)."""
     from ompl_checkreset import maps
 
     if not scen_file:
         assert map_file is not None
-        return with_map(changes, map_file)
+        return with_map(changes, map_file, units)
     entries = maps.read_movingai_scen(scen_file)
     index = 0 if scen_index is None else scen_index
     map_path = map_file
@@ -770,4 +857,4 @@ def _map_changes(changes: dict[str, Any], map_file: str | Path | None, scen_file
         # The line's own problem: its optimum and bucket are reported beside the episode.
         changes.setdefault("optimal_length", entry.optimal_length)
         changes.setdefault("bucket", entry.bucket)
-    return with_map(changes, map_path)
+    return with_map(changes, map_path, units)

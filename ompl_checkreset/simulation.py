@@ -134,9 +134,14 @@ class Simulation:
             scenario's start and goal).
         members: which robots of ``robots`` run (the others are absent; default all).
         share: a check by one robot reaches the others (fleets).
-        comm_range: only those within this many cells of the checker.
+        comm_range: only those within this distance of the checker.
         observers: told when a run ends (also by an exception).
         planner_name, policy_name: labels for the results.
+
+    ``robots`` and ``comm_range`` are in the scenario's units. A scenario in metres
+    (``Scenario.units``) is run in cells: ``self.scenario`` is its cells version
+    (``Scenario.in_cells``), which the policies and the step reports see;
+    :meth:`trace` and :meth:`result` come back in metres.
     """
 
     def __init__(self, scenario: Scenario, policy: PolicyFactory, *, robots: Sequence[Pair] | None = None,
@@ -144,9 +149,17 @@ class Simulation:
                  observers: Sequence[Observer] = (), planner_name: str = "", policy_name: str = ""):
         if not (comm_range > 0):
             raise ConfigError("comm_range", f"must be > 0 cells (inf: unlimited), got {comm_range!r}")
-        self.scenario = scenario
+        # Metres are converted here, at the edge, and back in trace() and result().
+        self.frame = scenario.frame if scenario.units == "m" else None
+        self.scenario = scenario.in_cells()
         self.factory = policy
         self.pairs: tuple[Pair, ...] | None = tuple(robots) if robots is not None else None
+        if self.frame is not None:
+            f = self.frame
+            comm_range = f.length_to_cells(comm_range)
+            if self.pairs is not None:
+                self.pairs = tuple((tuple(f.to_cells(a).tolist()), tuple(f.to_cells(b).tolist()))
+                                   for a, b in self.pairs)
         count = 1 if self.pairs is None else len(self.pairs)
         self.members = tuple(range(count)) if members is None else tuple(members)
         self.share = bool(share)
@@ -296,7 +309,12 @@ class Simulation:
     # -- results ------------------------------------------------------------------
 
     def trace(self, a: int = 0) -> Trace:
-        """The (possibly partial) trace of robot ``a`` (index among the robots that run)."""
+        """The (possibly partial) trace of robot ``a`` (index among the robots that run), in the scenario's
+        units."""
+        tr = self._cell_trace(a)
+        return tr if self.frame is None else tr.to_metres(self.frame)
+
+    def _cell_trace(self, a: int) -> Trace:
         r = self.robots[a]
         return build_trace(r.scenario, self.world, r.sensor, r.policy.stats.plans, r.robots, r.obstacles, r.seen,
                            r.headings)
@@ -308,8 +326,9 @@ class Simulation:
         """Robot ``a``'s metrics, audited against the obstacles (a lone robot: the run's whole wall time)."""
         r = self.robots[a]
         wall = time.perf_counter() - self._wall0 if not self.fleet else r.wall_s
-        return episode_result(r.scenario, self.planner_name, r.policy.name, r.policy.stats, self.world.radii,
-                              self.trace(a), self.outcome(a), wall)
+        res = episode_result(r.scenario, self.planner_name, r.policy.name, r.policy.stats, self.world.radii,
+                             self._cell_trace(a), self.outcome(a), wall)  # audited in cells
+        return res if self.frame is None else res.to_metres(self.frame)
 
     def results(self) -> tuple[EpisodeResult, ...]:
         return tuple(self.result(a) for a in range(len(self.robots)))
@@ -320,8 +339,9 @@ class Simulation:
 
         paths = np.asarray(self._paths) if self.fleet else np.asarray([self.robots[0].robots])
         events, per_robot = count_robot_contacts(paths, np.full(len(self.robots), self.scenario.robot_radius))
+        comm = self.comm_range if self.frame is None else self.frame.length_to_metres(self.comm_range)
         return FleetResult(self.results(), events, tuple(int(x) for x in per_robot), self.share,
-                           self.comm_range, self.steps, self.scenario.collision_penalty,
+                           comm, self.steps, self.scenario.collision_penalty,
                            time.perf_counter() - self._wall0)
 
     # -- the fleet's wiring ---------------------------------------------------------

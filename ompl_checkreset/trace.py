@@ -33,7 +33,9 @@ from ompl_checkreset.limits import (
 class Trace:
     """Everything needed to replay and audit an episode.
 
-    Continuous coordinates in cell units, x along columns, y along rows.
+    Continuous coordinates in cell units, x along columns, y along rows; or, for a
+    scenario in metres (``resolution`` set), every position, length and speed in
+    metres of the map frame and headings from its +x (:meth:`in_cells` converts back).
 
     Attributes:
         time: (T+1,) time of each recorded instant.
@@ -58,6 +60,9 @@ class Trace:
         robot_heading: (T+1,) the robot's heading at each instant, radians, for a
             robot model with one (``car``, ``reeds-shepp``); ``None`` (absent
             from the file) for the disc robot.
+        resolution, origin: a trace in metres: the map's metres per cell and its
+            lower-left corner's pose ``(x, y, yaw)`` (3,); ``None`` (absent from the
+            file) for a trace in cells, which every trace written before them is.
     """
 
     time: NDArray[np.float64]
@@ -82,10 +87,54 @@ class Trace:
     footprint: str
     risk_eps: float = float("nan")
     robot_heading: NDArray[np.float64] | None = None
+    resolution: float | None = None
+    origin: NDArray[np.float64] | None = None
 
     @property
     def steps(self) -> int:
         return len(self.time) - 1
+
+    @property
+    def units(self) -> str:
+        """``"m"`` for a trace in metres, else ``"cells"``."""
+        return "cells" if self.resolution is None else "m"
+
+    @property
+    def frame(self):
+        """The map frame of a trace in metres (:class:`~ompl_checkreset.units.MapFrame`), else ``None``."""
+        from ompl_checkreset.units import MapFrame
+
+        return None if self.resolution is None else MapFrame(self.resolution, tuple(self.origin))
+
+    def to_metres(self, frame) -> Trace:
+        """This trace (in cells) in metres of ``frame``."""
+        if self.resolution is not None:
+            raise ValueError("the trace is in metres already")
+        return self._converted(frame, frame.to_metres, frame.length_to_metres, frame.origin[2],
+                               frame.resolution, np.asarray(frame.origin, dtype=float))
+
+    def in_cells(self) -> Trace:
+        """This trace in cells (itself when it is): what the audit and the simulator work in."""
+        f = self.frame
+        if f is None:
+            return self
+        return self._converted(f, f.to_cells, f.length_to_cells, -f.origin[2], None, None)
+
+    def _converted(self, frame, point, length, turn: float, resolution, origin) -> Trace:
+        from dataclasses import replace
+
+        def lengths(v):
+            if not np.ndim(v):
+                return length(v)
+            return np.array([length(x) for x in np.ravel(v)], dtype=float).reshape(np.shape(v))
+
+        return replace(
+            self, robot=point(self.robot), obstacles=point(self.obstacles), plan_points=point(self.plan_points),
+            start=point(self.start), goal=point(self.goal), robot_radius=lengths(self.robot_radius),
+            obstacle_radius=lengths(self.obstacle_radius), robot_speed=lengths(self.robot_speed),
+            obstacle_speed=lengths(self.obstacle_speed), goal_tolerance=lengths(self.goal_tolerance),
+            robot_heading=None if self.robot_heading is None else self.robot_heading + turn,
+            resolution=resolution, origin=origin)
 
     def plan(self, i: int) -> tuple[NDArray, NDArray]:
         """Plan ``i``'s (vertices (M, 2), arrival times (M,))."""
@@ -151,9 +200,12 @@ _LAYOUT: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "footprint": ("str", ()),
     "risk_eps": ("float", ()),
     "robot_heading": ("float", ("T1",)),
+    "resolution": ("float", ()),
+    "origin": ("float", (3,)),
 }
-# Traces written before these existed load with nan; robot_heading is absent for a disc robot.
-_OPTIONAL = ("risk_eps", "robot_heading")
+# Traces written before these existed load with nan; robot_heading is absent for a disc robot, resolution and
+# origin for a trace in cells.
+_OPTIONAL = ("risk_eps", "robot_heading", "resolution", "origin")
 _KINDS = {"float": "fiu", "int": "iu", "bool": "b", "str": "U"}
 # Most a size may be (T1 and N also by their product, below).
 _MOST = {"T1": MAX_STEPS + 1, "N": MAX_OBSTACLES, "H": MAX_SIDE, "W": MAX_SIDE, "M": MAX_PLAN_POINTS,
@@ -345,6 +397,11 @@ def _check_values(a: dict[str, np.ndarray]) -> dict[str, Any]:
         raise _ArrayError("seen_step", f"must be steps in [-1, {steps}], got values in [{seen.min()}, {seen.max()}]")
     if np.any(seen > np.arange(steps + 1)[:, None]):
         raise _ArrayError("seen_step", "row k must hold sightings up to step k (known when step k was decided)")
+    if ("resolution" in a) != ("origin" in a):
+        raise _ArrayError("resolution" if "origin" in a else "origin",
+                          "resolution and origin come together (a trace in metres) or not at all (in cells)")
+    if "resolution" in a and not a["resolution"] > 0:
+        raise _ArrayError("resolution", f"must be > 0 (metres per cell), got {float(a['resolution'])!r}")
     seed = int(a["seed"])
     if not 0 <= seed < 2**63:
         raise _ArrayError("seed", f"must be in [0, 2**63), got {quote(seed)}")
@@ -352,4 +409,6 @@ def _check_values(a: dict[str, np.ndarray]) -> dict[str, Any]:
     for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
         out[name] = float(a[name])
     out.update(seed=seed, footprint=footprint, risk_eps=eps)
+    if "resolution" in a:
+        out["resolution"] = float(a["resolution"])
     return out

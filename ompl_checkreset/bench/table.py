@@ -47,6 +47,7 @@ METRICS: dict[str, type] = {
     "optimal_length": float,
     "bucket": int,
     "path_over_optimal": float,
+    "units": str,
 }
 
 COLUMNS: dict[str, type] = {
