@@ -12,6 +12,7 @@ The simulator works in cells; a scenario in metres is converted to cells once on
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 
@@ -110,16 +111,12 @@ def _convert(values: dict, frame: MapFrame, to_cells: bool) -> dict:
                        (PER_LENGTH, per_length)):
         for name in names:
             if out.get(name) is not None:
-                try:
+                with contextlib.suppress(TypeError, ValueError, OverflowError):
                     out[name] = one(out[name])
-                except (TypeError, ValueError, OverflowError):
-                    pass
     if out.get("robots") is not None:
-        try:
+        with contextlib.suppress(TypeError, ValueError, KeyError, IndexError, OverflowError):
             out["robots"] = tuple((pt(r["start"]), pt(r["goal"])) if isinstance(r, dict) else (pt(r[0]), pt(r[1]))
                                   for r in out["robots"])
-        except (TypeError, ValueError, KeyError, IndexError, OverflowError):
-            pass
     return out
 
 

@@ -21,7 +21,8 @@ REQUIRED_KEYS = {
 }
 # docs/cli.md: the exact key set of `run --json`.
 ALL_KEYS = REQUIRED_KEYS | {"outcome", "failed_plans", "fallback_steps", "unsafe_steps", "scenario", "early_checks",
-                            "detours", "waits", "slowdowns", "cost", "optimal_length", "bucket", "path_over_optimal", "units"}
+                            "detours", "waits", "slowdowns", "cost", "optimal_length", "bucket", "path_over_optimal",
+                            "units"}
 TIMING_KEYS = {"planning_time_s", "wall_time_s"}
 
 SMALL = ["--preset", "dense", "--width", "30", "--height", "30", "--obstacles", "5"]

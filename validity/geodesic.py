@@ -34,10 +34,19 @@ from numpy.typing import NDArray
 
 _MIN_SPEED = 1e-6
 _FAR = np.iinfo(np.int32).max
+# Times up to this size enter the rounding margin of a dropped term (a simulation's time line is shorter).
+MAX_TIME_SCALE = 1e7
 
 
 class ObstacleArrival:
     """Per-obstacle arrival lower bounds on the sub-cell raster of a static map (module docstring).
+
+    The bounds are kept as their terms, not as rasters (one raster per obstacle over a big map would not
+    fit in memory): per obstacle, the sightings whose Euclidean bound is not yet dominated by a later
+    one's, the geodesic folds (boxes of values), and whole-raster floors (the never-seen region's bound
+    at its first sighting). :meth:`window` evaluates their maximum on the sub-cells asked for, exactly
+    the values one raster folded by maxima would hold; a term is dropped only when a newer one exceeds
+    it everywhere by a margin far above rounding, so dropping it never changes a maximum.
 
     Args:
         blocked: bool ``[rows, cols]`` of map cells, ``True`` blocked.
@@ -56,12 +65,57 @@ class ObstacleArrival:
         self.speeds = np.maximum(np.asarray(speeds, dtype=float), _MIN_SPEED)
         self.base_radius = np.asarray(base_radius, dtype=float)
         n = len(self.speeds)
-        self.arrival = np.full((n, rows, cols), -np.inf)  # never seen: could be anywhere from the start
         self.centers = np.full((n, 2), np.nan)
         self.seen_at = np.full(n, np.nan)
         self._cover = np.zeros(n)  # geodesic distance (cells) up to which the latest sighting is folded in
         self._lo_x = np.arange(cols) * self.h
         self._lo_y = np.arange(rows) * self.h
+        # The terms (class docstring); an obstacle with none could be anywhere from the start (-inf).
+        self._sightings: list[list[tuple[float, float, float]]] = [[] for _ in range(n)]  # (x, y, t)
+        self._folds: list[list[tuple[int, int, int, int, NDArray[np.float64], float]]] = [[] for _ in range(n)]
+        self._floors: list[list[NDArray[np.float64]]] = [[] for _ in range(n)]
+        # Rounding in a bound ``t + (d - r) / v`` is far below this (times and distances of a map's size).
+        diag = math.hypot(rows, cols) * self.h
+        self._margin = 1e-6 + 1e-9 * (diag / self.speeds + MAX_TIME_SCALE) if n else np.zeros(0)
+
+    @property
+    def arrival(self) -> NDArray[np.float64]:
+        """(N, rows, cols) every obstacle's bounds on the whole raster (memory: for small maps and tests)."""
+        rows, cols = self.passable.shape
+        return np.stack([self._part(i, 0, rows, 0, cols) for i in range(len(self.speeds))]) \
+            if len(self.speeds) else np.zeros((0, rows, cols))
+
+    def raise_to(self, ids: NDArray, floor: NDArray[np.float64]) -> None:
+        """Obstacles ``ids`` are also bounded by ``floor`` (rows, cols), a raster of arrival times (the
+        never-seen region's, which held them until they were first seen)."""
+        ids = np.asarray(ids, dtype=int)
+        if not len(ids):
+            return
+        snap = np.array(floor, dtype=float, copy=True)  # as it is now: the region's raster may change
+        for i in ids:
+            self._floors[i].append(snap)
+
+    def _euclid(self, i: int, x: float, y: float, t: float, r0: int, r1: int, c0: int, c1: int) -> NDArray:
+        h = self.h
+        lo_x, lo_y = self._lo_x[c0:c1], self._lo_y[r0:r1]
+        dx = np.maximum(0.0, np.maximum(lo_x - x, x - (lo_x + h)))
+        dy = np.maximum(0.0, np.maximum(lo_y - y, y - (lo_y + h)))
+        d = np.hypot(dy[:, None], dx[None, :])
+        return t + (d - self.base_radius[i]) / self.speeds[i]
+
+    def _part(self, i: int, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
+        """Obstacle ``i``'s bound on sub-cells ``[r0:r1, c0:c1]``: the maximum of its terms."""
+        part = np.full((r1 - r0, c1 - c0), -np.inf)
+        for x, y, t in self._sightings[i]:
+            np.maximum(part, self._euclid(i, x, y, t, r0, r1, c0, c1), out=part)
+        for floor in self._floors[i]:
+            np.maximum(part, floor[r0:r1, c0:c1], out=part)
+        for f0, f1, g0, g1, vals, _ in self._folds[i]:
+            a0, a1, b0, b1 = max(r0, f0), min(r1, f1), max(c0, g0), min(c1, g1)
+            if a0 < a1 and b0 < b1:
+                sub = part[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
+                np.maximum(sub, vals[a0 - f0:a1 - f0, b0 - g0:b1 - g0], out=sub)
+        return part
 
     def sight(self, ids: NDArray, centers: NDArray, times: NDArray | float) -> None:
         """Obstacles ``ids`` seen at ``centers`` at ``times``: fold in their Euclidean bounds (a sighting
@@ -69,17 +123,33 @@ class ObstacleArrival:
         ids = np.asarray(ids, dtype=int)
         centers = np.asarray(centers, dtype=float).reshape(-1, 2)
         times = np.broadcast_to(np.asarray(times, dtype=float), ids.shape)
-        h = self.h
         for i, c, t in zip(ids, centers, times, strict=True):
             if self.seen_at[i] == t and np.array_equal(self.centers[i], c):
                 continue
-            dx = np.maximum(0.0, np.maximum(self._lo_x - c[0], c[0] - (self._lo_x + h)))
-            dy = np.maximum(0.0, np.maximum(self._lo_y - c[1], c[1] - (self._lo_y + h)))
-            d = np.hypot(dy[:, None], dx[None, :])
-            np.maximum(self.arrival[i], t + (d - self.base_radius[i]) / self.speeds[i], out=self.arrival[i])
+            self._add_sighting(int(i), float(c[0]), float(c[1]), float(t))
             self.centers[i] = c
             self.seen_at[i] = t
             self._cover[i] = 0.0
+
+    def _add_sighting(self, i: int, x: float, y: float, t: float) -> None:
+        """The new sighting's term, and the older terms it now exceeds everywhere by the margin dropped."""
+        v, m = self.speeds[i], self._margin[i]
+        # The distance from a point to a square is 1-Lipschitz in the point, so the new Euclidean bound
+        # exceeds an old one everywhere by at least (t - t0) - |c - c0| / v.
+        self._sightings[i] = [(x0, y0, t0) for x0, y0, t0 in self._sightings[i]
+                              if not (t - t0) - math.hypot(x - x0, y - y0) / v > m]
+        self._sightings[i].append((x, y, t))
+        kept = []
+        for fold in self._folds[i]:
+            f0, f1, g0, g1, vals, _ = fold
+            fresh = self._euclid(i, x, y, t, f0, f1, g0, g1)
+            if not (fresh > vals + m).all():  # -inf off the free sub-cells: exceeded there
+                kept.append(fold)
+        self._folds[i] = kept
+        if self._floors[i]:
+            rows, cols = self.passable.shape
+            fresh = self._euclid(i, x, y, t, 0, rows, 0, cols)
+            self._floors[i] = [f for f in self._floors[i] if not (fresh > f + m).all()]
 
     def _fold_geodesic(self, i: int, reach: float) -> None:
         """Fold in obstacle ``i``'s geodesic bound out to ``reach`` cells from its latest sighting."""
@@ -110,25 +180,55 @@ class ObstacleArrival:
         hops = np.minimum(dist, box + 1).astype(float)
         geo = (hops - 1.0) * h
         bound = self.seen_at[i] + (geo - self.base_radius[i]) / self.speeds[i]
-        win = self.arrival[i, r0:r1, c0:c1]
-        free = self.passable[r0:r1, c0:c1]
-        win[free] = np.maximum(win[free], bound[free])
+        vals = np.where(self.passable[r0:r1, c0:c1], bound, -np.inf)
+        # Older folds stay until a later sighting's Euclidean bound exceeds them (_add_sighting): a fold
+        # over a larger box is not always larger (a source on a sub-cell edge is nearer one side).
+        self._folds[i].append((r0, r1, c0, c1, vals, float(self.seen_at[i])))
         # Beyond the box every free sub-cell is at least box + 1 hops away as well.
         self._cover[i] = box * h
+
+    def _parts(self, ids: NDArray, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
+        """(len(ids), r1 - r0, c1 - c0): :meth:`_part` of each, the Euclidean terms of all in one pass."""
+        out = np.full((len(ids), r1 - r0, c1 - c0), -np.inf)
+        rows = [(j, i, x, y, t) for j, i in enumerate(ids) for x, y, t in self._sightings[i]]
+        if rows:
+            j, i, x, y, t = (np.array(v) for v in zip(*rows, strict=True))
+            h = self.h
+            lo_x, lo_y = self._lo_x[c0:c1], self._lo_y[r0:r1]
+            # The same operations, element by element, as _euclid: the same values.
+            dx = np.maximum(0.0, np.maximum(lo_x[None, :] - x[:, None], x[:, None] - (lo_x[None, :] + h)))
+            dy = np.maximum(0.0, np.maximum(lo_y[None, :] - y[:, None], y[:, None] - (lo_y[None, :] + h)))
+            d = np.hypot(dy[:, :, None], dx[:, None, :])
+            b = t[:, None, None] + (d - self.base_radius[i][:, None, None]) / self.speeds[i][:, None, None]
+            starts = np.flatnonzero(np.r_[True, j[1:] != j[:-1]])  # rows are grouped by obstacle
+            out[j[starts]] = np.maximum.reduceat(b, starts, axis=0)
+        for j, i in enumerate(ids):
+            if self._floors[i] or self._folds[i]:
+                part = out[j]
+                for floor in self._floors[i]:
+                    np.maximum(part, floor[r0:r1, c0:c1], out=part)
+                for f0, f1, g0, g1, vals, _ in self._folds[i]:
+                    a0, a1, b0, b1 = max(r0, f0), min(r1, f1), max(c0, g0), min(c1, g1)
+                    if a0 < a1 and b0 < b1:
+                        sub = part[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
+                        np.maximum(sub, vals[a0 - f0:a1 - f0, b0 - g0:b1 - g0], out=sub)
+        return out
 
     def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
         """Min over the seen obstacles of their bounds on sub-cells ``[r0:r1, c0:c1]``, tight enough for
         queries up to time ``t_end`` (``inf`` where no obstacle was ever seen)."""
         out = np.full((r1 - r0, c1 - c0), np.inf)
         seen = np.flatnonzero(np.isfinite(self.seen_at))
-        for i in seen:
-            part = self.arrival[i, r0:r1, c0:c1]
-            if not (part < t_end).any():
-                out = np.minimum(out, part)
-                continue
-            need = self.speeds[i] * (t_end - self.seen_at[i]) + self.base_radius[i] + 2.0 * self.h
-            if need > self._cover[i]:
-                self._fold_geodesic(i, max(need * 1.5, 4.0))
-                part = self.arrival[i, r0:r1, c0:c1]
+        if not len(seen) or r1 <= r0 or c1 <= c0:
+            return out
+        parts = self._parts(seen, r0, r1, c0, c1)
+        early = parts.reshape(len(seen), -1).min(axis=1) < t_end
+        for j, i in enumerate(seen):
+            part = parts[j]
+            if early[j]:
+                need = self.speeds[i] * (t_end - self.seen_at[i]) + self.base_radius[i] + 2.0 * self.h
+                if need > self._cover[i]:
+                    self._fold_geodesic(i, max(need * 1.5, 4.0))
+                    part = self._part(i, r0, r1, c0, c1)
             out = np.minimum(out, part)
         return out

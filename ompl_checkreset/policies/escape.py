@@ -128,7 +128,7 @@ class Escapes:
         if len(first) and self._unseen is not None:
             # Seen for the first time: until now the never-seen region bounded it, and that bound holds
             # too; start from it so that the bound never drops.
-            self.arrivals.arrival[first] = np.maximum(self.arrivals.arrival[first], self._unseen)
+            self.arrivals.raise_to(first, self._unseen)
         self.arrivals.sight(ids, belief.known.centers, belief.known.seen_at)
         u = belief.unseen
         self._unseen = u.arrival if u is not None and u.active else None
