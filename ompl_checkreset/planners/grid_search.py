@@ -52,7 +52,6 @@ from numpy.typing import NDArray
 from ompl_checkreset.planners.common import (
     RasterLine,
     RasterPlanner,
-    centres_outside,
     drop_repeats,
     string_pull,
 )
@@ -114,7 +113,7 @@ class _Search:
         # within a relative 1 / q of the shortest (7.2e-5 for q = 13860).
         graph.set_heuristic(cardinal=q + tie_break, diagonal=p + tie_break)
         self.graph = graph
-        self.pf = tcod.path.Pathfinder(graph)
+        self.pf = _pathfinder(graph)
         self._max = np.iinfo(self.pf.distance.dtype).max
 
     def _reset(self, free: NDArray[np.bool_], s: tuple[int, int]) -> None:
@@ -159,6 +158,32 @@ class _Search:
     def path_from(self, target: tuple[int, int]) -> NDArray[np.int64]:
         """After :meth:`distances`: the cells from the root to ``target``."""
         return np.asarray(self.pf.path_to(target), dtype=np.int64)
+
+
+def _lean_world_array(shape: tuple[int, ...], dtype=np.int32) -> NDArray:
+    """tcod's ``_world_array`` (an array where ``ij == arr[ij]``) filled in place: tcod's stacks a meshgrid
+    and copies its transpose, twice the final size at once (1 GB more at the peak for an 8192 x 8192 raster)."""
+    out = np.empty((*shape, len(shape)), dtype=dtype)
+    for axis, n in enumerate(shape):
+        view = [1] * len(shape)
+        view[axis] = n
+        out[..., axis] = np.arange(n, dtype=dtype).reshape(view)
+    return out
+
+
+def _pathfinder(graph):
+    """``tcod.path.Pathfinder(graph)``, its traversal array built by :func:`_lean_world_array` (the same
+    values) when this tcod builds it with ``tcod.path._world_array``."""
+    import tcod.path
+
+    original = getattr(tcod.path, "_world_array", None)
+    if original is None:
+        return tcod.path.Pathfinder(graph)
+    tcod.path._world_array = _lean_world_array
+    try:
+        return tcod.path.Pathfinder(graph)
+    finally:
+        tcod.path._world_array = original
 
 
 _searches: dict[tuple, _Search] = {}
@@ -223,21 +248,131 @@ def dilate(blocked: NDArray[np.bool_], m: int, keep_free: list[tuple[int, int]])
     return out
 
 
+# Rasters of more sub-cells than this (a 2048 x 2048 map at 2 per cell has 2**24) are searched in a window
+# around the start and the goal first, grown until a certificate proves the window's path shortest on the
+# whole raster (_plan_windowed); smaller ones (every default world) are searched whole, as always.
+WINDOW_MIN_SUBCELLS = 2**24
+_WINDOW_PAD = 128  # sub-cells around the start and goal's box, at first
+_WINDOW_ROUND = 1024  # window sides rounded up to this (a new shape re-allocates tcod's arrays)
+_FULL = object()  # _plan_windowed's answer when only the whole raster will do
+
+
+def _octile_f(dr: NDArray, dc: NDArray) -> NDArray:
+    dr, dc = np.abs(dr), np.abs(dc)
+    lo = np.minimum(dr, dc)
+    return math.sqrt(2.0) * lo + (np.maximum(dr, dc) - lo)
+
+
+def _outside_bound(shape: tuple[int, int], win: tuple[int, int, int, int], s: tuple[int, int],
+                   g: tuple[int, int]) -> float:
+    """A lower bound, in sub-cells, on any 8-connected path from ``s`` to ``g`` through a sub-cell outside
+    the window ``(r0, r1, c0, c1)``: the least octile distance via one (octile: the free-space shortest)."""
+    rows, cols = shape
+    r0, r1, c0, c1 = win
+    best = math.inf
+    all_r, all_c = np.arange(rows), np.arange(cols)
+    for r in (r0 - 1, r1):  # the nearest rows outside: any column
+        if 0 <= r < rows:
+            best = min(best, float(np.min(_octile_f(r - s[0], all_c - s[1]) + _octile_f(r - g[0], all_c - g[1]))))
+    for c in (c0 - 1, c1):
+        if 0 <= c < cols:
+            best = min(best, float(np.min(_octile_f(all_r - s[0], c - s[1]) + _octile_f(all_r - g[0], c - g[1]))))
+    return best
+
+
+def _window(shape: tuple[int, int], s: tuple[int, int], g: tuple[int, int], pad: int,
+            rounding: int) -> tuple[int, int, int, int]:
+    rows, cols = shape
+    out = []
+    for lo, hi, side in ((min(s[0], g[0]) - pad, max(s[0], g[0]) + pad + 1, rows),
+                         (min(s[1], g[1]) - pad, max(s[1], g[1]) + pad + 1, cols)):
+        lo, hi = max(0, lo), min(side, hi)
+        size = min(side, -(-(hi - lo) // rounding) * rounding)
+        hi = min(side, lo + size)
+        out += [hi - size, hi]
+    return out[0], out[1], out[2], out[3]
+
+
+def _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, stats, pad0, rounding):
+    """The search of :func:`plan_on_raster` in a window of the raster, grown (the pad doubled) until the path
+    it finds is provably as short as any leaving it: its grid length at most :func:`_outside_bound`, and
+    more than ``margin`` sub-cells from every window edge inside the raster (the grown raster is right
+    there). :data:`_FULL` when the window would be the whole raster."""
+    rows, cols = blocked.shape
+    pad = pad0 + margin
+    while True:
+        win = _window((rows, cols), s, g, pad, rounding)
+        r0, r1, c0, c1 = win
+        if (r0, r1, c0, c1) == (0, rows, 0, cols):
+            return _FULL
+        sub_box = None if box is None else (box[0] - c0, box[1] - r0, box[2] - c0, box[3] - r0)
+        part: dict = {}
+        path = _plan_whole(blocked[r0:r1, c0:c1], k, su - c0, sw - r0, gu - c0, gw - r0, o + np.array([c0, r0]) / k,
+                           shorten, margin, sub_box, part)
+        # A path kept off the grown raster only because the window holds none on it is not the answer: the
+        # whole raster may (plan_on_raster prefers the grown raster wherever it has a path).
+        if path is not None and part["wide"] and \
+                part["grid_length"] * k <= _outside_bound((rows, cols), win, s, g) + 1e-9:
+            cells = part["cells"] + [r0, c0]
+            near_edge = ((r0 > 0) & (cells[:, 0] - r0 <= margin)) | ((r1 < rows) & (r1 - 1 - cells[:, 0] <= margin)) \
+                | ((c0 > 0) & (cells[:, 1] - c0 <= margin)) | ((c1 < cols) & (c1 - 1 - cells[:, 1] <= margin))
+            if not near_edge.any():
+                if stats is not None:
+                    stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")}, window=win)
+                return path
+        pad *= 2
+
+
 def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: NDArray, *,
                    origin: NDArray | None = None, shorten: bool = True, margin: int = 0,
                    box: tuple[float, float, float, float] | None = None,
-                   stats: dict | None = None) -> NDArray[np.float64] | None:
+                   stats: dict | None = None, window_min_subcells: int = WINDOW_MIN_SUBCELLS,
+                   window_pad: int = _WINDOW_PAD, window_round: int = _WINDOW_ROUND) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
     sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
     of the grid path between, shortened unless ``shorten`` is off; with ``box`` (grid units, the
     state space's bounds) the path stays in it. ``None`` if start or goal is in a blocked sub-cell
-    or no path exists."""
+    or no path exists. A raster of more than ``window_min_subcells`` is searched in windows first, from
+    ``window_pad`` sub-cells around the ends, sides rounded up to ``window_round``."""
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
-    rows, cols = blocked.shape
     su, sw = (np.asarray(start, dtype=float) - o) * k
     gu, gw = (np.asarray(goal, dtype=float) - o) * k
+    if blocked.size > window_min_subcells:
+        rows, cols = blocked.shape
+        s = (min(max(math.floor(sw), 0), rows - 1), min(max(math.floor(su), 0), cols - 1))
+        g = (min(max(math.floor(gw), 0), rows - 1), min(max(math.floor(gu), 0), cols - 1))
+        path = _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, stats, window_pad,
+                              window_round)
+        if path is not _FULL:
+            return path
+    part: dict = {}
+    path = _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, part)
+    if stats is not None:
+        stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")})
+    return path
 
-    searched = blocked if box is None else blocked | centres_outside(blocked.shape, box)
+
+def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats):
+    """:func:`plan_on_raster` on the raster as given (``su, sw``, ``gu, gw``: the ends in its grid units)."""
+    rows, cols = blocked.shape
+
+    def with_outside(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """``a`` or, with ``box``, ``a`` with the sub-cells centred outside it blocked (a copy; as
+        ``a | centres_outside``, with one raster-sized temporary instead of two on a big raster)."""
+        if box is None:
+            return a
+        ul, wl, uh, wh = box
+        out = a.copy()
+        r, c = np.arange(rows) + 0.5, np.arange(cols) + 0.5
+        out[(r < wl) | (r > wh)] = True
+        out[:, (c < ul) | (c > uh)] = True
+        return out
+
+    def outside(rc: tuple[int, int]) -> bool:
+        if box is None:
+            return False
+        r, c = rc[0] + 0.5, rc[1] + 0.5
+        return r < box[1] or r > box[3] or c < box[0] or c > box[2]
 
     def cell(u: float, w: float) -> tuple[int, int]:
         # A point on a sub-cell's edge lies in both neighbours: take one the search may use (a goal
@@ -245,20 +380,23 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
         rs = [math.floor(w)] + ([math.floor(w) - 1] if w == math.floor(w) else [])
         cs = [math.floor(u)] + ([math.floor(u) - 1] if u == math.floor(u) else [])
         found = [(min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)) for r in rs for c in cs]
-        return next((rc for rc in found if not searched[rc]), found[0])
+        return next((rc for rc in found if not (blocked[rc] or outside(rc))), found[0])
 
     t0 = time.perf_counter()
     cells = None
     if margin > 0:
         # Clearance from what is blocked, not from the state space's edge (nothing moves beyond it).
         wide = dilate(blocked, margin, [cell(su, sw), cell(gu, gw)])
-        cells, length = grid_path(wide if box is None else wide | (searched & ~blocked), cell(su, sw), cell(gu, gw))
+        # (wide | outside: the same as wide | (searched & ~blocked), wide holding blocked.)
+        cells, length = grid_path(with_outside(wide), cell(su, sw), cell(gu, gw))
         if cells is not None:
             blocked = wide
+    wide_found = cells is not None
     if cells is None:
-        cells, length = grid_path(searched, cell(su, sw), cell(gu, gw))
+        cells, length = grid_path(with_outside(blocked), cell(su, sw), cell(gu, gw))
     if stats is not None:
-        stats.update(search_s=time.perf_counter() - t0, grid_length=length / k)
+        stats.update(search_s=time.perf_counter() - t0, grid_length=length / k, cells=cells,
+                     wide=wide_found or margin <= 0)
     if cells is None:
         return None
     uw = np.vstack([[su, sw], cells[:, ::-1] + 0.5, [gu, gw]])
