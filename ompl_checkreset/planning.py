@@ -321,6 +321,8 @@ class PlanningProblem:
             its sub-cell is free in ``moving`` and it keeps ``radius + margin``
             from the walls, exactly; GridSearch searches the node lattice.
             ``None`` (the default): the sub-cell raster ``blocked`` alone.
+        walls: the static part of ``blocked`` (the sub-cell raster of the map), when
+            known: GridSearch gives up its clearance from the walls where it costs a detour.
     """
 
     blocked: NDArray[np.bool_]
@@ -333,6 +335,7 @@ class PlanningProblem:
     segment_ok: Callable[[NDArray, NDArray], bool]
     static: Any = None
     moving: NDArray[np.bool_] | None = None
+    walls: NDArray[np.bool_] | None = None
 
     @property
     def lattice(self) -> bool:

@@ -35,8 +35,10 @@ so the grid path is within a relative ``1 / Q`` (7.2e-5) of the shortest;
 
 Clearance: with ``margin = m`` the search and the shortening first run on
 the raster grown by ``m`` sub-cells (a square; left as it is within ``m + 1``
-of the start and the goal), and on the raster itself only if that finds no
-path. The bridge's factory asks for one cell (:data:`MARGIN_CELLS`).
+of the start and the goal), and on the raster itself if that finds no path or
+one more than :data:`MAX_CLEARANCE_DETOUR` times as long as the raster's own
+(a corridor the growth closes). The bridge's factory asks for one cell
+(:data:`MARGIN_CELLS`).
 
 Deterministic: no randomness at all (the seed OMPL is given is not used).
 """
@@ -64,6 +66,10 @@ _INT32_MAX = 2**31 - 1
 # check; one cell of room cut the checks on `dense` from 33.5 to 18.5 (median of 8 seeds; RRTConnect
 # 27.5) for 1.019 instead of 1.025 path over straight line (docs/planners.md).
 MARGIN_CELLS = 1.0
+# The clearance is given up when the path keeping it is more than this much longer than the raster's own
+# shortest path (a corridor 2 to 4 cells wide that the grown raster closes: the detour through another one
+# was 1.2 times the Moving AI optimum at p90). On the open presets their ratio stays below it.
+MAX_CLEARANCE_DETOUR = 1.10
 
 
 def _weights(moves: int) -> tuple[int, int]:
@@ -293,7 +299,7 @@ def _window(shape: tuple[int, int], s: tuple[int, int], g: tuple[int, int], pad:
     return out[0], out[1], out[2], out[3]
 
 
-def _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, stats, pad0, rounding):
+def _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, stats, pad0, rounding, walls):
     """The search of :func:`plan_on_raster` in a window of the raster, grown (the pad doubled) until the path
     it finds is provably as short as any leaving it: its grid length at most :func:`_outside_bound`, and
     more than ``margin`` sub-cells from every window edge inside the raster (the grown raster is right
@@ -308,7 +314,7 @@ def _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, st
         sub_box = None if box is None else (box[0] - c0, box[1] - r0, box[2] - c0, box[3] - r0)
         part: dict = {}
         path = _plan_whole(blocked[r0:r1, c0:c1], k, su - c0, sw - r0, gu - c0, gw - r0, o + np.array([c0, r0]) / k,
-                           shorten, margin, sub_box, part)
+                           shorten, margin, sub_box, part, None if walls is None else walls[r0:r1, c0:c1])
         # A path kept off the grown raster only because the window holds none on it is not the answer: the
         # whole raster may (plan_on_raster prefers the grown raster wherever it has a path).
         if path is not None and part["wide"] and \
@@ -327,13 +333,16 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
                    origin: NDArray | None = None, shorten: bool = True, margin: int = 0,
                    box: tuple[float, float, float, float] | None = None,
                    stats: dict | None = None, window_min_subcells: int = WINDOW_MIN_SUBCELLS,
-                   window_pad: int = _WINDOW_PAD, window_round: int = _WINDOW_ROUND) -> NDArray[np.float64] | None:
+                   window_pad: int = _WINDOW_PAD, window_round: int = _WINDOW_ROUND,
+                   walls: NDArray[np.bool_] | None = None) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
     sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
     of the grid path between, shortened unless ``shorten`` is off; with ``box`` (grid units, the
     state space's bounds) the path stays in it. ``None`` if start or goal is in a blocked sub-cell
     or no path exists. A raster of more than ``window_min_subcells`` is searched in windows first, from
-    ``window_pad`` sub-cells around the ends, sides rounded up to ``window_round``."""
+    ``window_pad`` sub-cells around the ends, sides rounded up to ``window_round``. ``walls`` (the raster's
+    static part) lets the clearance from the walls be given up where it costs a detour
+    (:data:`MAX_CLEARANCE_DETOUR`)."""
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
     su, sw = (np.asarray(start, dtype=float) - o) * k
     gu, gw = (np.asarray(goal, dtype=float) - o) * k
@@ -342,18 +351,19 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
         s = (min(max(math.floor(sw), 0), rows - 1), min(max(math.floor(su), 0), cols - 1))
         g = (min(max(math.floor(gw), 0), rows - 1), min(max(math.floor(gu), 0), cols - 1))
         path = _plan_windowed(blocked, k, su, sw, gu, gw, s, g, o, shorten, margin, box, stats, window_pad,
-                              window_round)
+                              window_round, walls)
         if path is not _FULL:
             return path
     part: dict = {}
-    path = _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, part)
+    path = _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, part, walls)
     if stats is not None:
         stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")})
     return path
 
 
-def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats):
-    """:func:`plan_on_raster` on the raster as given (``su, sw``, ``gu, gw``: the ends in its grid units)."""
+def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats, walls=None):
+    """:func:`plan_on_raster` on the raster as given (``su, sw``, ``gu, gw``: the ends in its grid units;
+    ``walls``: the raster's static part, for the clearance's detour rule)."""
     rows, cols = blocked.shape
 
     def with_outside(a: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -384,19 +394,31 @@ def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats):
 
     t0 = time.perf_counter()
     cells = None
+    used_wide = False  # the path keeps the clearance (else it is the raster's own)
+    detour = False  # the clearance from the walls was given up (MAX_CLEARANCE_DETOUR)
     if margin > 0:
         # Clearance from what is blocked, not from the state space's edge (nothing moves beyond it).
         wide = dilate(blocked, margin, [cell(su, sw), cell(gu, gw)])
         # (wide | outside: the same as wide | (searched & ~blocked), wide holding blocked.)
-        cells, length = grid_path(with_outside(wide), cell(su, sw), cell(gu, gw))
+        a, b = cell(su, sw), cell(gu, gw)
+        cells, length = grid_path(with_outside(wide), a, b)
+        if cells is not None and walls is not None and walls.any() and \
+                length > MAX_CLEARANCE_DETOUR * float(_octile_f(a[0] - b[0], a[1] - b[1])):
+            # The clearance from the walls may cost a detour (a corridor the growth closes): then the path
+            # keeping it from what moves only, if shorter by more than the allowance (no second search
+            # when the octile bound rules that out).
+            near = walls | dilate(blocked & ~walls, margin, [a, b])
+            plain, plain_length = grid_path(with_outside(near), a, b)
+            if plain is not None and length > MAX_CLEARANCE_DETOUR * plain_length:
+                cells, length, wide = plain, plain_length, near
+                detour = True
         if cells is not None:
-            blocked = wide
-    wide_found = cells is not None
+            blocked, used_wide = wide, True
     if cells is None:
         cells, length = grid_path(with_outside(blocked), cell(su, sw), cell(gu, gw))
     if stats is not None:
         stats.update(search_s=time.perf_counter() - t0, grid_length=length / k, cells=cells,
-                     wide=wide_found or margin <= 0)
+                     wide=(used_wide or margin <= 0) and not detour)
     if cells is None:
         return None
     uw = np.vstack([[su, sw], cells[:, ::-1] + 0.5, [gu, gw]])
@@ -414,16 +436,19 @@ class GridSearch(RasterPlanner):
             (the raster given, or sampled from the validity checker).
         shorten: string pulling after the search (on by default).
         margin: sub-cells of clearance kept where possible (module docstring); 0 by default.
+        walls: the raster's static part (``None``: unknown), for :data:`MAX_CLEARANCE_DETOUR`.
 
     ``last_stats`` holds the search time and grid path length of the last solve.
     """
 
     def __init__(self, si, blocked: NDArray[np.bool_] | None = None, cells_per_unit: float = 2, *,
-                 shorten: bool = True, margin: int = 0, name: str = "GridSearch"):
+                 shorten: bool = True, margin: int = 0, name: str = "GridSearch",
+                 walls: NDArray[np.bool_] | None = None):
         super().__init__(si, blocked, cells_per_unit, name)
         self.shorten = shorten
         self.margin = margin
+        self.walls = walls
 
     def plan(self, blocked, k, start, goal, origin, box, stats):
         return plan_on_raster(blocked, k, start, goal, origin=origin, shorten=self.shorten,
-                              margin=self.margin, box=box, stats=stats)
+                              margin=self.margin, box=box, stats=stats, walls=self.walls)
