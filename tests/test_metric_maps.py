@@ -174,3 +174,13 @@ def test_cli_units_m_json_is_in_metres(tmp_path, capsys):
     assert Trace.load(tmp_path / "t.npz").units == "m"
     assert main(["run", "--preset", "maze", "--units", "m"]) == 2
     assert "units: m needs a map with a resolution" in capsys.readouterr().err
+
+
+def test_a_scenario_in_metres_survives_the_sweeps_plain_values(tmp_path):
+    """``bench`` hands a worker ``Scenario.to_dict()``: a scenario in metres comes back the same."""
+    from ompl_checkreset.scenario import scenario_from_dict
+
+    sc = build_scenario("default", map_file=ros_map(tmp_path), overrides=dict(METRES, seed=2))
+    back = scenario_from_dict({k: v for k, v in sc.to_dict().items() if v is not None})
+    assert (back.units, back.resolution, back.origin, back.start) == ("m", RES, ORIGIN, sc.start)
+    assert back.in_cells().start == sc.in_cells().start == (2.5, 2.5)
