@@ -1,12 +1,14 @@
 """A car, a Reeds-Shepp car or a differential drive beside the disc robot, seed by seed, in one run (issue 19).
 
     python benchmarks/robots.py --preset paper --robot car --seeds 100:120 --turning-radius 5
+    python benchmarks/robots.py --preset dense --robot diff-drive --planner GridSearch,SST --seeds 300:320
 
-For every seed: the curved robot and the disc robot on the same world (the obstacles' stream does not
-depend on the robot), then the ratios the issue's targets name: reached, audited collisions (and the
-cornered steps behind them), checks and path length over the disc's, the planning time per replan, and
-the steps that break the robot's model (kinematics.violations on the trace). Ratios, not seconds, are
-what compare on a shared machine.
+For every seed: the disc robot, then the curved robot with each planner of ``--planner`` (default: the
+model's own default) on the same world (the obstacles' stream does not depend on the robot or the
+planner), then the ratios the issue's targets name: reached, audited collisions (and the cornered steps
+behind them), checks and path length over the disc's, the planning time per replan, and the steps that
+break the robot's model (kinematics.violations on the trace). Ratios, not seconds, are what compare on a
+shared machine; several planners run side by side, seed by seed, in the same process.
 """
 
 from __future__ import annotations
@@ -25,28 +27,33 @@ def main() -> None:
     ap.add_argument("--robot", default="car", choices=["car", "reeds-shepp", "diff-drive"])
     ap.add_argument("--turning-radius", type=float, default=5.0)
     ap.add_argument("--max-turn-rate", type=float, default=1.0)
+    ap.add_argument("--planner", default=None, help="comma-separated registry planners (default: the model's)")
     ap.add_argument("--seeds", default="100:110", help="A:B, seeds A to B - 1")
     args = ap.parse_args()
     a, b = (int(x) for x in args.seeds.split(":"))
-    rows = []
-    print("seed reached collisions cornered checks/disc path/disc replan_p50_ms violations")
+    planners = args.planner.split(",") if args.planner else [None]
+    rows: dict[str | None, list] = {p: [] for p in planners}
+    print("planner seed reached collisions cornered checks/disc path/disc replan_p50_ms violations")
     for seed in range(a, b):
-        sc = ocr.preset(args.preset, seed=seed, robot_model=args.robot, turning_radius=args.turning_radius,
-                        max_turn_rate=args.max_turn_rate)
-        r = ocr.run_episode(sc)
         d = ocr.run_episode(ocr.preset(args.preset, seed=seed))
-        bad = violations(sc.motion_model, np.column_stack([r.trace.robot, r.trace.robot_heading]), sc.dt)
-        row = (r.outcome.name == "REACHED", r.collisions, r.unsafe_steps, r.checks / max(d.checks, 1),
-               r.path_length / d.path_length, 1000 * float(np.median(r.planning_times_s)), len(bad))
-        rows.append(row)
-        print(seed, *(f"{v:.3f}" if isinstance(v, float) else v for v in row), flush=True)
-    x = np.array(rows, dtype=float)
+        for planner in planners:
+            sc = ocr.preset(args.preset, seed=seed, robot_model=args.robot, turning_radius=args.turning_radius,
+                            max_turn_rate=args.max_turn_rate)
+            r = ocr.run_episode(sc, planner)
+            bad = violations(sc.motion_model, np.column_stack([r.trace.robot, r.trace.robot_heading]), sc.dt)
+            row = (r.outcome.name == "REACHED", r.collisions, r.unsafe_steps, r.checks / max(d.checks, 1),
+                   r.path_length / d.path_length, 1000 * float(np.median(r.planning_times_s)), len(bad))
+            rows[planner].append(row)
+            print(r.planner, seed, *(f"{v:.3f}" if isinstance(v, float) else v for v in row), flush=True)
     what = f"W={args.max_turn_rate:g}" if args.robot == "diff-drive" else f"R={args.turning_radius:g}"
-    print(f"\n{args.preset}, {args.robot} {what}, {len(x)} seeds: reached {int(x[:, 0].sum())}/"
-          f"{len(x)}, collisions {int(x[:, 1].sum())} (episodes with cornered steps: {int((x[:, 2] > 0).sum())}), "
-          f"checks / disc median {np.median(x[:, 3]):.2f}, path / disc median {np.median(x[:, 4]):.3f} "
-          f"(max {x[:, 4].max():.3f}), replan p50 median {np.median(x[:, 5]):.1f} ms, "
-          f"steps breaking the model {int(x[:, 6].sum())}")
+    print()
+    for planner, got in rows.items():
+        x = np.array(got, dtype=float)
+        print(f"{args.preset}, {args.robot} {what}, planner {planner or 'default'}, {len(x)} seeds: reached "
+              f"{int(x[:, 0].sum())}/{len(x)}, collisions {int(x[:, 1].sum())} (episodes with cornered steps: "
+              f"{int((x[:, 2] > 0).sum())}), checks / disc median {np.median(x[:, 3]):.2f}, path / disc median "
+              f"{np.median(x[:, 4]):.3f} (max {x[:, 4].max():.3f}), replan p50 median {np.median(x[:, 5]):.1f} ms, "
+              f"steps breaking the model {int(x[:, 6].sum())}")
 
 
 if __name__ == "__main__":

@@ -86,8 +86,12 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="episode seed (non-negative integer)")
     p.add_argument("--width", type=int, help="world width, cells")
     p.add_argument("--height", type=int, help="world height, cells")
-    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="robot start, cells")
-    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="robot goal, cells")
+    p.add_argument("--start", type=float, nargs="+", metavar="X Y [THETA]",
+                   help="robot start, cells, and optionally its heading, radians (as --start-heading)")
+    p.add_argument("--goal", type=float, nargs="+", metavar="X Y [THETA]",
+                   help="robot goal, cells, and optionally the heading to reach it at, radians (not for a disc)")
+    p.add_argument("--goal-heading-tolerance", type=float, metavar="RAD",
+                   help="how far from the goal heading the robot may arrive, radians (default 0.3)")
     p.add_argument("--map", metavar="FILE", help="static map: Moving AI .map or ROS map_server .yaml (docs/maps.md)")
     p.add_argument("--scen", metavar="FILE", help="Moving AI .scen file: start and goal from one of its lines")
     p.add_argument("--scen-index", type=int, metavar="K", help="line of --scen to use (0-based, default 0)")
@@ -209,9 +213,27 @@ _FIELDS = {
     "robot_radius": "robot_radius", "obstacle_radius": "obstacle_radius", "sensor_range": "sensor_range",
     "footprint": "footprint", "risk_eps": "risk_eps", "motion": "obstacle_motion", "max_steps": "max_steps",
     "robot": "robot_model", "turning_radius": "turning_radius", "start_heading": "start_heading",
-    "max_turn_rate": "max_turn_rate",
+    "max_turn_rate": "max_turn_rate", "goal_heading_tolerance": "goal_heading_tolerance",
 }
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
+
+
+def _poses_with_headings(changes: dict[str, Any], start_heading: float | None) -> dict[str, Any]:
+    """``--start X Y [THETA]`` and ``--goal X Y [THETA]``: the pair, and the heading as ``start_heading`` /
+    ``goal_heading`` (``--start-heading`` still works; given both ways it must be given once)."""
+    out: dict[str, Any] = {}
+    for name, heading in (("start", "start_heading"), ("goal", "goal_heading")):
+        v = changes.get(name)
+        if v is None:
+            continue
+        if len(v) not in (2, 3):
+            raise ConfigError(name, f"must be X Y or X Y THETA (cells, radians), got {len(v)} numbers")
+        out[name] = tuple(v[:2])
+        if len(v) == 3:
+            if name == "start" and start_heading is not None:
+                raise ConfigError("start_heading", "given twice: by --start X Y THETA and --start-heading")
+            out[heading] = v[2]
+    return out
 
 
 def _scenario(args: argparse.Namespace) -> Scenario:
@@ -224,6 +246,7 @@ def _scenario(args: argparse.Namespace) -> Scenario:
     for name in _PAIRS:
         if getattr(args, name) is not None:
             changes[name] = tuple(getattr(args, name))
+    changes.update(_poses_with_headings(changes, args.start_heading))
     if args.line_of_sight:
         changes["line_of_sight"] = True
     return build_scenario(args.preset, scenario_file=args.scenario, map_file=args.map, scen_file=args.scen,
@@ -553,14 +576,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_planners() -> int:
-    from ompl_checkreset.planning import DEFAULT_PLANNER, DEFAULT_SPACE_TIME_PLANNER, PLANNERS
+    from ompl_checkreset.planning import DEFAULT_PLANNER, DEFAULT_SPACE_TIME_PLANNER, PLANNERS, default_planner
 
     for spec in PLANNERS.values():
         flags = [f for f, on in (("default", spec.name == DEFAULT_PLANNER),
                                  ("space-time default", spec.name == DEFAULT_SPACE_TIME_PLANNER),
+                                 ("car default", spec.name == default_planner("xy", "car")),
+                                 ("diff-drive default", spec.name == default_planner("xy", "diff-drive")
+                                  and spec.name != DEFAULT_PLANNER),
                                  ("anytime", spec.anytime),
                                  ("threaded", spec.threaded), ("KNOWN TO CRASH", spec.crashes)) if on]
-        print(f"{spec.name:16s} {spec.note}" + (f"  [{', '.join(flags)}]" if flags else ""))
+        print(f"{spec.name:16s} {spec.kind:9s} {spec.note}" + (f"  [{', '.join(flags)}]" if flags else ""))
     return 0
 
 

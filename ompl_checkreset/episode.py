@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.planning import PlannerConfig, default_planner, planner_spec
+from ompl_checkreset.planning import PlannerConfig, check_planner_kind, default_planner, planner_spec
 from ompl_checkreset.policies import make_policy, policy_config_for
 from ompl_checkreset.results import EpisodeResult, Outcome, episode_result
 from ompl_checkreset.scenario import Scenario, step_limit_warning
@@ -42,6 +42,7 @@ def planner_config(planner: str | PlannerConfig | None, refuse_known_crashes: bo
     if planner is None:
         planner = default_planner(planning, robot_model)
     pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
+    check_planner_kind(pconf.planner, robot_model)
     if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
                           "choose another (see `ompl-checkreset planners`)")

@@ -48,10 +48,15 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PlannerSpec:
-    """What the registry knows about one OMPL geometric planner.
+    """What the registry knows about one OMPL planner, geometric or control.
 
     Attributes:
-        name: class name in ``ompl.geometric``.
+        name: registry name: the class name in ``ompl.geometric``, or for a control
+            planner in ``ompl.control`` (prefixed ``control_`` where the registry
+            has a geometric planner of that name, as OMPL's benchmark logs name them).
+        kind: ``"geometric"`` (planning.py, planning_spacetime.py, planning_se2.py) or
+            ``"control"`` (planning_control.py: a diff-drive robot's controls).
+        ompl_name: the class name in OMPL when it differs from ``name``.
         anytime: keeps improving until stopped (stopped here by iteration count).
         threaded: builds its roadmap in a thread; a Python termination
             condition deadlocks it, so only the wall-clock budget applies and
@@ -68,7 +73,8 @@ class PlannerSpec:
             name)(si)``); for a planner written in Python, ``factory(si,
             problem) -> ompl.base.Planner`` builds it with the
             :class:`PlanningProblem` (its raster) at hand
-            (:mod:`ompl_checkreset.planners`).
+            (:mod:`ompl_checkreset.planners`); for a control planner written in
+            Python, ``factory(si, seed)`` with the ``oc.SpaceInformation``.
         space_time_factory: the same for the space-time bridge,
             ``factory(si, problem, validity) -> ompl.base.Planner`` with the
             ``SpaceTimeProblem`` and its prepared validator
@@ -77,6 +83,8 @@ class PlannerSpec:
     """
 
     name: str
+    kind: str = "geometric"
+    ompl_name: str = ""
     anytime: bool = False
     threaded: bool = False
     crashes: bool = False
@@ -124,6 +132,16 @@ PLANNERS: dict[str, PlannerSpec] = {
                          "GridSearch in (x, y) (Python)"),
         PlannerSpec("VoronoiRoadmap", factory=python_planners.voronoi_roadmap_factory,
                     note="the paper's planner: Voronoi roadmap, Dijkstra, recursive waypoint splitting (Python)"),
+        # ompl.control planners, for the diff-drive robot (planning_control.py). oc.SST and oc.PDST have no
+        # constructor in the ompl 2.0.1 wheel: SST is OMPL's algorithm in Python, PDST is not offered.
+        PlannerSpec("SST", kind="control", factory=python_planners.sst_factory, iterations=5000,
+                    note="Stable Sparse RRT over unicycle controls (Python: oc.SST is not constructible in "
+                         "ompl 2.0.1); first solution plus 100 iterations of improvement"),
+        PlannerSpec("control_RRT", kind="control", ompl_name="RRT", iterations=20000,
+                    note="ompl.control RRT over unicycle controls"),
+        PlannerSpec("control_KPIECE1", kind="control", ompl_name="KPIECE1", iterations=20000,
+                    note="ompl.control KPIECE1 over unicycle controls"),
+        PlannerSpec("EST", kind="control", iterations=20000, note="ompl.control EST over unicycle controls"),
     )
 }
 
@@ -174,6 +192,19 @@ def planner_spec(name: str) -> PlannerSpec:
     if name not in PLANNERS:
         raise ConfigError("planner", f"must be one of {', '.join(PLANNERS)}, got {name!r}")
     return PLANNERS[name]
+
+
+def control_planners() -> list[str]:
+    """Registry names of the control planners (``PlannerSpec.kind == "control"``)."""
+    return [s.name for s in PLANNERS.values() if s.kind == "control"]
+
+
+def check_planner_kind(name: str, robot_model: str) -> None:
+    """``ConfigError`` for a control planner with a robot other than ``diff-drive`` (only its unicycle
+    controls are bridged: planning_control.py)."""
+    if planner_spec(name).kind == "control" and robot_model != "diff-drive":
+        raise ConfigError("planner", f"{name} is a control planner (ompl.control): only a diff-drive robot "
+                          f"plans with one, not a {robot_model} robot")
 
 
 @dataclass(frozen=True)

@@ -95,6 +95,11 @@ class Scenario:
         turning_radius: the car models' minimum turning radius, cells.
         max_turn_rate: the diff-drive's angular speed bound, radians per time unit.
         start_heading: the robot's heading at the start, radians from +x.
+        goal_heading: the heading the robot must reach the goal at, radians from +x (``car``,
+            ``reeds-shepp``, ``diff-drive``); ``None`` (the default): any heading. A disc robot has no
+            heading: refused for it.
+        goal_heading_tolerance: how far from ``goal_heading`` the robot's heading may be at the goal,
+            radians, in ``(0, pi]`` (default 0.3).
         robots: optional fleet, a list of ``(start, goal)`` pairs, one per
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
@@ -139,6 +144,8 @@ class Scenario:
     turning_radius: float = 5.0
     max_turn_rate: float = 1.0
     start_heading: float = 0.0
+    goal_heading: float | None = None
+    goal_heading_tolerance: float = 0.3
     optimal_length: float | None = None
     bucket: int | None = None
 
@@ -263,9 +270,33 @@ class Scenario:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise ConfigError("start_heading", f"must be a finite number (radians), got {quote(v)}")
         object.__setattr__(self, "start_heading", float(v))
+        self._check_goal_heading()
         if self.robot_model != "disc" and self.robots is not None:
             raise ConfigError("robot_model", f"a fleet of {self.robot_model} robots is not built yet; "
                               "fleets are of disc robots")
+
+    def _check_goal_heading(self) -> None:
+        """``goal_heading`` (optional) and its tolerance: for the robots that have a heading."""
+        v, tol = self.goal_heading, self.goal_heading_tolerance
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (0 < tol <= math.pi):
+            raise ConfigError("goal_heading_tolerance", f"must be a number in (0, pi] (radians), got {quote(tol)}")
+        object.__setattr__(self, "goal_heading_tolerance", float(tol))
+        if v is None:
+            return
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ConfigError("goal_heading", f"must be a finite number (radians), got {quote(v)}")
+        if self.robot_model == "disc":
+            raise ConfigError("goal_heading", "a disc robot has no heading; a goal heading needs robot car, "
+                              "reeds-shepp or diff-drive")
+        object.__setattr__(self, "goal_heading", float(v))
+
+    def heading_reached(self, heading: float | None) -> bool:
+        """Whether ``heading`` (radians) is within ``goal_heading_tolerance`` of ``goal_heading``; always
+        true without a goal heading."""
+        if self.goal_heading is None or heading is None:
+            return True
+        d = (heading - self.goal_heading + math.pi) % (2 * math.pi) - math.pi
+        return abs(d) <= self.goal_heading_tolerance + 1e-9
 
     @property
     def motion_model(self):

@@ -6,6 +6,9 @@
 * :class:`~ompl_checkreset.planners.safe_interval.SafeInterval`: earliest
   arrival in space-time over the footprints' arrival-time rasters
   (safe-interval path planning); in (x, y) it plans as GridSearch.
+* :class:`~ompl_checkreset.planners.sst.SST`: Stable Sparse RRT, a control
+  planner (``ompl.control``'s own SST has no constructor in the 2.0.1 wheel),
+  for the differential drive's unicycle controls.
 * :class:`~ompl_checkreset.planners.voronoi_roadmap.VoronoiRoadmap`: the
   paper's configuration space: a roadmap from the Voronoi diagram of
   obstacle and wall points, Dijkstra over it, and the paper's recursive
@@ -61,9 +64,18 @@ def voronoi_roadmap_factory(si: Any, problem: Any) -> Any:
     return VoronoiRoadmap(si, problem.blocked, problem.cells_per_unit)
 
 
+def sst_factory(si: Any, seed: int) -> Any:
+    """An :class:`~ompl_checkreset.planners.sst.SST` (a control planner) on the control bridge's
+    ``oc.SpaceInformation``, seeded with the solve's seed."""
+    from ompl_checkreset.planners.sst import sst_factory as build
+
+    return build(si, seed)
+
+
 __all__ = [
     "grid_search_factory",
     "safe_interval_factory",
     "safe_interval_space_time_factory",
+    "sst_factory",
     "voronoi_roadmap_factory",
 ]

@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
 from ompl_checkreset.kinematics import wrap
-from ompl_checkreset.planning import PlannerConfig, PlanStatus
+from ompl_checkreset.planning import PlannerConfig, PlanStatus, planner_spec
 from ompl_checkreset.planning_se2 import SE2Problem, check_se2_planner, solve_se2
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.policies.belief import Belief
@@ -55,6 +55,7 @@ from ompl_checkreset.scenario import Scenario
 LOCAL_REACH = 4.0  # turning radii along the grid path: where a local plan's waypoint lies
 LOCAL_TOLERANCE = 1.0  # cells: how near the waypoint a local plan ends
 WINDING = 1.2  # a grid path this many times the straight line: local plans first
+CONTROL_REACH = 15.0  # cells along the grid path: a control plan's waypoint
 
 
 class CurvedReplanner(XYReplanner):
@@ -64,6 +65,8 @@ class CurvedReplanner(XYReplanner):
     keeps it current); ``last_profile`` the heading along the last plan made:
     ``(times, headings)``, unwrapped, linear in between.
     """
+
+    local_first = False  # the local plan before the goal's only where the way winds
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
                  *, cells_per_unit: int = 2):
@@ -85,9 +88,10 @@ class CurvedReplanner(XYReplanner):
         # Where the way winds (the grid path much longer than the straight line) the local plan first.
         tries = [(self._goal, sc.goal_tolerance, False)]
         if local is not None:
-            tries.insert(1 if not winding else 0, (local, LOCAL_TOLERANCE, True))
+            tries.insert(1 if not (winding or self.local_first) else 0, (local, LOCAL_TOLERANCE, True))
         found = next(((out, partial) for goal, tolerance, partial in tries
-                      if (out := self._solve(t, robot, blocked, goal, tolerance, effort)) is not None), None)
+                      if (out := self._solve(t, robot, blocked, goal, tolerance, effort,
+                                             None if partial else sc.goal_heading)) is not None), None)
         if found is None:
             return None
         (poses, times), partial = found
@@ -109,7 +113,7 @@ class CurvedReplanner(XYReplanner):
                          is not None), None)
         if path is None:
             return None, False
-        reach = LOCAL_REACH * self.scenario.turning_radius
+        reach = self._reach()
         seg = np.hypot(*np.diff(path, axis=0).T)
         along = np.concatenate([[0.0], np.cumsum(seg)])
         winding = bool(along[-1] > WINDING * math.dist(robot, self._goal))
@@ -119,13 +123,18 @@ class CurvedReplanner(XYReplanner):
         f = (reach - along[i]) / seg[i]
         return path[i] + f * (path[i + 1] - path[i]), winding
 
+    def _reach(self) -> float:
+        """How far along the grid path a local plan's waypoint lies, cells."""
+        return LOCAL_REACH * self.scenario.turning_radius
+
     def _solve(self, t: float, robot: NDArray, blocked: NDArray[np.bool_], goal: NDArray, tolerance: float,
-               effort: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+               effort: int, heading: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         sc = self.scenario
         r, static = sc.robot_radius, sc.blocked
         problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
                              (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
-                             tolerance, exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
+                             tolerance, goal_heading=heading, heading_tolerance=sc.goal_heading_tolerance,
+                             exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
         budget = self.planner.max_iterations * 4 ** min(effort, 3)
         step = sc.robot_speed * sc.dt
         res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
@@ -146,6 +155,51 @@ class CurvedReplanner(XYReplanner):
         if segments_hit_static(a, b, sc.robot_radius, sc.blocked).any():  # the chords the robot drives
             return None
         times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
+        return poses, times
+
+
+class ControlReplanner(CurvedReplanner):
+    """A differential drive's plans from an ``ompl.control`` planner (SST, control_RRT, control_KPIECE1,
+    EST: :mod:`ompl_checkreset.planning_control`): controls ``(v, w)`` held for whole steps, integrated
+    exactly, so the plan's knots are the robot's poses at successive steps and each step is the chord of
+    one arc of the unicycle. Local plans as :class:`CurvedReplanner`'s, always first: a random-control
+    tree reaches a waypoint :data:`CONTROL_REACH` cells along the grid path far sooner, and by a shorter
+    path, than a goal across the world."""
+
+    local_first = True
+
+    def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
+                 *, cells_per_unit: int = 2):
+        XYReplanner.__init__(self, scenario, planner, rng, stats, cells_per_unit=cells_per_unit)
+        self.model = scenario.motion_model
+        self.heading = float(scenario.start_heading)
+        self.last_profile = None
+
+    def _reach(self) -> float:
+        return CONTROL_REACH
+
+    def _solve(self, t: float, robot: NDArray, blocked: NDArray[np.bool_], goal: NDArray, tolerance: float,
+               effort: int, heading: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        from ompl_checkreset.planning_control import ControlProblem, solve_control
+
+        sc = self.scenario
+        r, static = sc.robot_radius, sc.blocked
+        problem = ControlProblem(blocked, self.cells_per_unit, self.lower, self.upper,
+                                 (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
+                                 v_max=sc.robot_speed, max_turn_rate=sc.max_turn_rate, dt=sc.dt,
+                                 goal_tolerance=tolerance, goal_heading=heading,
+                                 heading_tolerance=sc.goal_heading_tolerance,
+                                 exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
+        budget = self.planner.max_iterations * 2 ** min(effort, 2)
+        res = solve_control(problem, dataclasses.replace(self.planner, max_iterations=budget), _seed(self._rng))
+        self._stats.planning_times_s.append(res.planning_time_s)
+        self._stats.planning_steps.append(round(t / sc.dt))
+        if res.status is not PlanStatus.EXACT:
+            return None
+        poses = res.poses
+        if segments_hit_static(poses[:-1, :2], poses[1:, :2], r, static).any():  # the chords the robot drives
+            return None
+        times = t + sc.dt * np.arange(len(poses), dtype=float)  # one constant control per step
         return poses, times
 
 
@@ -190,6 +244,16 @@ class DiffDriveReplanner(XYReplanner):
             times.append(clock)
             ht.append(clock)
             hh.append(heading)
+        if sc.goal_heading is not None:
+            # At the goal, turn in place to the goal heading (the goal test asks for it).
+            want = heading + float(wrap(sc.goal_heading - heading))
+            turn_steps = math.ceil(abs(want - heading) / rate - 1e-9)
+            if turn_steps:
+                clock += turn_steps * sc.dt
+                knots.append(knots[-1])
+                times.append(clock)
+                ht.append(clock)
+                hh.append(want)
         self.last_profile = (np.asarray(ht), np.asarray(hh))
         return Plan(np.asarray(knots, dtype=float), np.asarray(times, dtype=float), partial=False, marked=xy.marked)
 
@@ -205,7 +269,9 @@ class CurvedCheckAndReset(CheckAndReset):
                               "use planning 'xy'")
         rng = rng or np.random.default_rng()
         stats = PolicyStats()
-        kind = DiffDriveReplanner if scenario.robot_model == "diff-drive" else CurvedReplanner
+        kind = CurvedReplanner
+        if scenario.robot_model == "diff-drive":
+            kind = ControlReplanner if planner_spec(planner.planner).kind == "control" else DiffDriveReplanner
         replanner = kind(scenario, planner, rng, stats, cells_per_unit=config.cells_per_unit)
         super().__init__(scenario, planner, config, rng, replanner=replanner)
         self.stats = stats  # the replanner's counters are the policy's
