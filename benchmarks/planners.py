@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     # PRMstar is left out: stopped by wall clock only (threaded) and optimising, every
     # solve runs its whole 10 s budget, so an episode of ~20 replans exceeds the 120 s timeout
     # (it did on the seeds tried: docs/planners.md).
-    working = [n for n, s in PLANNERS.items() if not s.crashes and n not in SKIPPED]
+    working = [n for n, s in PLANNERS.items() if not s.crashes and n not in SKIPPED and s.kind == "geometric"]
 
     if not args.skip_comparison:
         t = time.perf_counter()
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
             for png in Path(args.out, "plots").glob("*.png"):
                 shutil.copy(png, img / f"planners-{png.name}")
 
-    fast = [n for n, s in PLANNERS.items() if not (s.crashes or s.anytime)]
+    fast = [n for n, s in PLANNERS.items() if not (s.crashes or s.anytime) and s.kind == "geometric"]
     ratios = []
     for _ in range(args.repeats):
         one = _timed_sweep(fast, seeds, 1)

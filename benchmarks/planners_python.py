@@ -62,7 +62,7 @@ SPACE_TIME = (
 def xy_configs(quick: bool) -> list[tuple[str, str, str, str | None]]:
     from ompl_checkreset.planning import PLANNERS
 
-    names = [n for n, s in PLANNERS.items() if not s.crashes]
+    names = [n for n, s in PLANNERS.items() if not s.crashes and s.kind == "geometric"]
     if quick:
         names = ["RRTConnect", "RRT", "BITstar", "GridSearch", "SafeInterval", "VoronoiRoadmap"]
     return [(n, n, "xy", None) for n in names]

@@ -44,7 +44,7 @@ def test_parse_seeds_and_planners():
     for bad in ("3:1", "x", "", "1,1", "-1"):
         with pytest.raises(ConfigError, match="seeds"):
             parse_seeds(bad)
-    assert parse_planners("all") == list(PLANNERS)
+    assert parse_planners("all") == [n for n, s in PLANNERS.items() if s.kind == "geometric"]
     assert "AORRTC" in parse_planners("all")  # crashing planners too: their rows say so
     with pytest.raises(ConfigError, match="planners.*RRTConnect"):
         parse_planners("RRTConnect,Nope")

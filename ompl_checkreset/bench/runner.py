@@ -50,13 +50,14 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def parse_planners(names: str | Sequence[str]) -> list[str]:
-    """Planner names; ``"all"`` is every planner the registry knows (crashing ones included)."""
+    """Planner names; ``"all"`` is every geometric planner the registry knows (crashing ones included; the
+    control planners, for a diff-drive robot only, by name)."""
     from ompl_checkreset.planning import PLANNERS
 
     items = [n.strip() for n in names.split(",")] if isinstance(names, str) else [str(n).strip() for n in names]
     items = [n for n in items if n]
     if items == ["all"]:
-        return list(PLANNERS)
+        return [n for n, s in PLANNERS.items() if s.kind == "geometric"]
     if not items:
         raise ConfigError("planners", "must name at least one planner, comma-separated, or 'all'")
     for n in items:
