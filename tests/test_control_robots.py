@@ -191,3 +191,29 @@ def test_the_cli_takes_headings_after_start_and_goal(capsys):
             code = e.code
         err = capsys.readouterr().err
         assert code != 0 and word in err and "Traceback" not in err and err.count("\n") == 1, err
+
+
+def test_a_toml_scenario_takes_the_goal_heading(tmp_path):
+    path = tmp_path / "car.toml"
+    path.write_text('preset = "dense"\nrobot_model = "car"\ngoal_heading = 1.25\ngoal_heading_tolerance = 0.2\n')
+    sc = ocr.load_scenario(str(path))
+    assert (sc.goal_heading, sc.goal_heading_tolerance) == (1.25, 0.2)
+    path.write_text('preset = "dense"\ngoal_heading = 1.25\n')
+    config_error("goal_heading", ocr.load_scenario, str(path))
+
+
+def test_a_control_solve_is_the_same_in_a_fresh_process():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys; sys.path.insert(0, 'tests'); from test_control_robots import _problem; "
+            "from ompl_checkreset.planning import PlannerConfig; "
+            "from ompl_checkreset.planning_control import solve_control; "
+            "print(solve_control(_problem(), PlannerConfig('SST'), 11).poses.tobytes().hex())")
+    root = Path(__file__).resolve().parents[1]
+    outs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True,
+                           env={**os.environ, "PYTHONPATH": str(root)}).stdout for _ in range(2)}
+    here = solve_control(_problem(), PlannerConfig("SST"), 11).poses.tobytes().hex()
+    assert outs == {here + "\n"}
