@@ -89,7 +89,7 @@ LENGTH_PAIRS = ("obstacle_radius_range", "obstacle_speed_range")
 LENGTH_LISTS = ("obstacle_radii", "obstacle_speeds")
 POINTS = ("start", "goal")
 PER_LENGTH = ("cost_per_length",)
-HEADINGS = ("start_heading",)
+HEADINGS = ("start_heading", "goal_heading")
 
 
 def _convert(values: dict, frame: MapFrame, to_cells: bool) -> dict:

@@ -6,6 +6,7 @@ Re-exported by :mod:`ompl_checkreset.bench`, which documents the whole.
 
 from __future__ import annotations
 
+import itertools
 import queue
 import sys
 import threading
@@ -50,13 +51,14 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def parse_planners(names: str | Sequence[str]) -> list[str]:
-    """Planner names; ``"all"`` is every planner the registry knows (crashing ones included)."""
+    """Planner names; ``"all"`` is every geometric planner the registry knows (crashing ones included; the
+    control planners, for a diff-drive robot only, by name)."""
     from ompl_checkreset.planning import PLANNERS
 
     items = [n.strip() for n in names.split(",")] if isinstance(names, str) else [str(n).strip() for n in names]
     items = [n for n in items if n]
     if items == ["all"]:
-        return list(PLANNERS)
+        return [n for n, s in PLANNERS.items() if s.kind == "geometric"]
     if not items:
         raise ConfigError("planners", "must name at least one planner, comma-separated, or 'all'")
     for n in items:
@@ -278,7 +280,14 @@ def sweep(
 
     planner_names = parse_planners(planners)
     policy_names = _names("policies", policies, POLICIES)
-    seed_list = parse_seeds(seeds) if isinstance(seeds, str) else parse_seeds(",".join(str(int(s)) for s in seeds))
+    if isinstance(seeds, str):
+        seed_list = parse_seeds(seeds)
+    else:
+        # At most one seed past the limit is taken, so range(10**12) is refused without being joined.
+        taken = list(itertools.islice(seeds, MAX_SEEDS + 1))
+        if len(taken) > MAX_SEEDS:
+            raise ConfigError("seeds", f"must be at most {MAX_SEEDS} seeds, got more")
+        seed_list = parse_seeds(",".join(str(int(s)) for s in taken))
     if isinstance(scenarios, Scenario):
         scenarios = [scenarios]
     if not isinstance(scenarios, str) and any(isinstance(s, Scenario) for s in scenarios):
