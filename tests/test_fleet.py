@@ -337,3 +337,24 @@ def test_cli_fleet_writes_one_trace_per_robot(tmp_path, capsys):
     for i in range(2):
         tr = Trace.load(tmp_path / f"run.robot{i}.npz")
         assert tr.steps == s["per_robot"][i]["steps"] and len(tr.checks) == s["per_robot"][i]["checks"]
+
+
+def test_the_fleets_reachability_check_uses_the_robots_raster(monkeypatch):
+    """run_fleet checks every robot's goal on the raster the robots plan on (``cells_per_unit``), as
+    run_episode does, not the default one."""
+    import ompl_checkreset.fleet as fleet_module
+    from ompl_checkreset import CheckResetConfig, run_fleet
+
+    seen = []
+
+    class StopError(Exception):
+        pass
+
+    def spy(scenario, start, goal, pconf, cells_per_unit=None):
+        seen.append(cells_per_unit)
+        raise StopError
+
+    monkeypatch.setattr(fleet_module, "check_reachable", spy)
+    with pytest.raises(StopError):
+        run_fleet(preset("maze"), robots=2, policy_config=CheckResetConfig(cells_per_unit=4))
+    assert seen == [4]
