@@ -50,7 +50,7 @@ from ompl import control as oc
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.kinematics import wrap
 from ompl_checkreset.planning import Budget, PlannerConfig, PlanStatus, planner_spec, seed_ompl, set_box
-from ompl_checkreset.planning_se2 import START_ROOM
+from ompl_checkreset.planning_se2 import START_ROOM, SE2Goal
 from validity.ompl_adapter import raster_validity_fn
 
 MAX_CONTROL_STEPS = 10  # the longest a control lasts, steps: short enough that a turn can follow soon
@@ -59,11 +59,12 @@ MAX_CONTROL_STEPS = 10  # the longest a control lasts, steps: short enough that 
 def unicycle(x: float, y: float, h: float, v: float, w: float, duration: float) -> tuple[float, float, float]:
     """The unicycle's pose after ``duration`` at linear speed ``v`` and angular speed ``w`` from
     ``(x, y, h)``, exactly: an arc of radius ``v / w``, a straight line when ``w == 0``."""
-    if abs(w) < 1e-12:
-        return x + v * duration * math.cos(h), y + v * duration * math.sin(h), h
-    h1 = h + w * duration
-    r = v / w
-    return x + r * (math.sin(h1) - math.sin(h)), y - r * (math.cos(h1) - math.cos(h)), h1
+    # As the chord of the arc: length v d sin(a) / a with a = w d / 2, leaving at h + a. The radius form
+    # r (sin h1 - sin h) loses r * 1e-16 to cancellation: 1e-4 cells at w = 1e-12.
+    a = 0.5 * w * duration
+    ratio = math.sin(a) / a if abs(a) > 1e-4 else 1.0 - a * a / 6.0  # sin(a)/a, its series below 1e-4
+    chord = v * duration * ratio
+    return x + chord * math.cos(h + a), y + chord * math.sin(h + a), h + w * duration
 
 
 @dataclass(frozen=True)
@@ -170,27 +171,8 @@ def solve_control(problem: ControlProblem, config: PlannerConfig, seed: int) -> 
     start.setYaw(sh)
     if not si.isValid(start):
         return ControlPlan(PlanStatus.INVALID_START, empty, none, time.perf_counter() - t_begin)
-    gx, gy = (float(v) for v in problem.goal)
-    tol = max(1e-6, float(problem.goal_tolerance))
-    want, htol = problem.goal_heading, float(problem.heading_tolerance)
-    rng = np.random.default_rng(seed)
-
-    class Goal(ob.GoalSampleableRegion):
-        def distanceGoal(self, s) -> float:  # noqa: N802 (OMPL's name)
-            d = max(0.0, math.hypot(s.getX() - gx, s.getY() - gy) - tol)
-            if want is not None:
-                d += max(0.0, abs(float(wrap(s.getYaw() - want))) - htol)
-            return d
-
-        def sampleGoal(self, s) -> None:  # noqa: N802 (OMPL's name)
-            s.setXY(gx, gy)
-            s.setYaw(float(want if want is not None else rng.uniform(-math.pi, math.pi)))
-
-        def maxSampleCount(self) -> int:  # noqa: N802 (OMPL's name)
-            return 1 << 30
-
-    goal = Goal(si)
-    goal.setThreshold(1e-9)
+    goal = SE2Goal(si, problem.goal, problem.goal_tolerance, problem.goal_heading,
+                   problem.heading_tolerance, np.random.default_rng(seed))
     ss = oc.SimpleSetup(si)
     ss.setStartState(start)
     ss.setGoal(goal)

@@ -100,6 +100,35 @@ def check_se2_planner(name: str) -> None:
                           f"{', '.join(SE2_PLANNERS)}")
 
 
+
+class SE2Goal(ob.GoalSampleableRegion):
+    """Within ``tolerance`` of ``goal`` and, when ``heading`` is given, within ``heading_tolerance`` of it;
+    samples the goal position at that heading (or at one drawn from ``rng``): a goal bias for the planner.
+    Shared by the geometric (:func:`solve_se2`) and the control bridge."""
+
+    def __init__(self, si, goal, tolerance: float, heading: float | None, heading_tolerance: float,
+                 rng: np.random.Generator) -> None:
+        super().__init__(si)
+        self._gx, self._gy = (float(v) for v in goal)
+        self._tol = max(1e-6, float(tolerance))
+        self._want, self._htol = heading, float(heading_tolerance)
+        self._rng = rng
+        self.setThreshold(1e-9)
+
+    def distanceGoal(self, s) -> float:  # noqa: N802 (OMPL's name)
+        d = max(0.0, math.hypot(s.getX() - self._gx, s.getY() - self._gy) - self._tol)
+        if self._want is not None:
+            d += max(0.0, abs(float(wrap(s.getYaw() - self._want))) - self._htol)
+        return d
+
+    def sampleGoal(self, s) -> None:  # noqa: N802 (OMPL's name)
+        s.setXY(self._gx, self._gy)
+        s.setYaw(float(self._want if self._want is not None else self._rng.uniform(-math.pi, math.pi)))
+
+    def maxSampleCount(self) -> int:  # noqa: N802 (OMPL's name)
+        return 1 << 30
+
+
 def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, seed: int,
               ds: float = 0.25) -> SE2Plan:
     """Plan a curve from ``problem.start`` to the goal for ``model`` (``car`` or ``reeds-shepp``); pure given
@@ -134,29 +163,9 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
     start.setYaw(sh)
     if not si.isValid(start):
         return SE2Plan(PlanStatus.INVALID_START, empty, time.perf_counter() - t_begin)
-    gx, gy = (float(v) for v in problem.goal)
-    tol = max(1e-6, float(problem.goal_tolerance))
-    want, htol = problem.goal_heading, float(problem.heading_tolerance)
-
-    rng = np.random.default_rng(seed)  # the goal's headings: a pure function of the seed too
-
-    class Goal(ob.GoalSampleableRegion):
-        def distanceGoal(self, s) -> float:  # noqa: N802 (OMPL's name)
-            d = max(0.0, math.hypot(s.getX() - gx, s.getY() - gy) - tol)
-            if want is not None:
-                d += max(0.0, abs(float(wrap(s.getYaw() - want))) - htol)
-            return d
-
-        def sampleGoal(self, s) -> None:  # noqa: N802 (OMPL's name)
-            # The goal position, at the wanted heading or any: a goal bias for the planner.
-            s.setXY(gx, gy)
-            s.setYaw(float(want if want is not None else rng.uniform(-math.pi, math.pi)))
-
-        def maxSampleCount(self) -> int:  # noqa: N802 (OMPL's name)
-            return 1 << 30
-
-    goal = Goal(si)
-    goal.setThreshold(1e-9)
+    # The goal's headings are drawn from the seed too: a pure function of it.
+    goal = SE2Goal(si, problem.goal, problem.goal_tolerance, problem.goal_heading,
+                   problem.heading_tolerance, np.random.default_rng(seed))
     ss.setStartState(start)
     ss.setGoal(goal)
     ss.setPlanner(getattr(og, spec.name)(si))

@@ -42,7 +42,8 @@ def _free(problem: ControlProblem, xy: np.ndarray) -> bool:
 
 
 @settings(max_examples=80, deadline=None)
-@given(h=st.floats(-math.pi, math.pi), v=st.floats(0.0, 1.0), w=st.floats(-W, W), dt=st.floats(0.1, 2.0))
+@given(h=st.floats(-math.pi, math.pi), v=st.floats(0.0, 1.0),
+       w=st.floats(-W, W) | st.floats(-1e-9, 1e-9), dt=st.floats(0.1, 2.0))  # tiny turn rates: cancellation
 def test_the_propagator_is_the_unicycle_exactly(h, v, w, dt):
     # Against a fine midpoint integration of x' = v cos h, y' = v sin h, h' = w.
     x, y, hh = 1.0, 2.0, h
