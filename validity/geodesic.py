@@ -108,6 +108,11 @@ class ObstacleArrival:
         part = np.full((r1 - r0, c1 - c0), -np.inf)
         for x, y, t in self._sightings[i]:
             np.maximum(part, self._euclid(i, x, y, t, r0, r1, c0, c1), out=part)
+        self._raise_by_walls(part, i, r0, r1, c0, c1)
+        return part
+
+    def _raise_by_walls(self, part: NDArray[np.float64], i: int, r0: int, r1: int, c0: int, c1: int) -> None:
+        """Raise ``part`` (sub-cells ``[r0:r1, c0:c1]``) in place to obstacle ``i``'s terms around walls."""
         for floor in self._floors[i]:
             np.maximum(part, floor[r0:r1, c0:c1], out=part)
         for f0, f1, g0, g1, vals, _ in self._folds[i]:
@@ -115,7 +120,6 @@ class ObstacleArrival:
             if a0 < a1 and b0 < b1:
                 sub = part[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
                 np.maximum(sub, vals[a0 - f0:a1 - f0, b0 - g0:b1 - g0], out=sub)
-        return part
 
     def sight(self, ids: NDArray, centers: NDArray, times: NDArray | float) -> None:
         """Obstacles ``ids`` seen at ``centers`` at ``times``: fold in their Euclidean bounds (a sighting
@@ -204,14 +208,7 @@ class ObstacleArrival:
             out[j[starts]] = np.maximum.reduceat(b, starts, axis=0)
         for j, i in enumerate(ids):
             if self._floors[i] or self._folds[i]:
-                part = out[j]
-                for floor in self._floors[i]:
-                    np.maximum(part, floor[r0:r1, c0:c1], out=part)
-                for f0, f1, g0, g1, vals, _ in self._folds[i]:
-                    a0, a1, b0, b1 = max(r0, f0), min(r1, f1), max(c0, g0), min(c1, g1)
-                    if a0 < a1 and b0 < b1:
-                        sub = part[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
-                        np.maximum(sub, vals[a0 - f0:a1 - f0, b0 - g0:b1 - g0], out=sub)
+                self._raise_by_walls(out[j], i, r0, r1, c0, c1)
         return out
 
     def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
