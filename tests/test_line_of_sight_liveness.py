@@ -39,13 +39,9 @@ def _scenario(map_seed: int, **kw) -> ocr.Scenario:
     return sc.replace(max_steps=int(math.ceil(LIMIT * best / (sc.robot_speed * sc.dt))))
 
 
-# Map seed 0 arrived (100 steps) until GridSearch gave up its clearance from the walls where keeping it
-# detours (plans hug corridor walls since): now 233 steps, 162 checks, 50 fallback steps, 0 failed plans,
-# no arrival. Open, not hidden: docs/results.md, "Corridors".
-_REGRESSED = pytest.mark.xfail(reason="stalls since GridSearch's wall clearance change", strict=False)
-
-
-@pytest.mark.parametrize("map_seed", [pytest.param(s, marks=_REGRESSED) if s == 0 else s for s in MAP_SEEDS])
+# Map seed 0 stalled (233 steps, 162 checks, no arrival) while GridSearch gave up its clearance from the
+# walls with line of sight too (XYReplanner keeps it there since).
+@pytest.mark.parametrize("map_seed", MAP_SEEDS)
 def test_line_of_sight_runs_arrive_in_small_mazes(map_seed):
     sc = _scenario(map_seed)
     r = ocr.run_episode(sc)

@@ -107,7 +107,9 @@ class XYReplanner(_RasterPlanning):
                 blocked=blocked, cells_per_unit=self.cells_per_unit, lower=self.lower, upper=self.upper,
                 start=robot, goal=self._goal, goal_tolerance=sc.goal_tolerance, segment_ok=self._segment_ok,
                 static=self.static_map if self.lattice else None, moving=moving,
-                walls=None if self.lattice else self.static,
+                # With line of sight the clearance from the walls is kept: a plan hugging a corner ends its
+                # steps where a check would leave a hidden cell within reach, where the robot may not stand.
+                walls=None if self.lattice or belief.stand_reach is not None else self.static,
             )
             seed = _seed(self._rng)
             budget = self.planner.max_iterations * 4 ** min(effort, 3)
