@@ -4,14 +4,35 @@ Between steps the robot and every obstacle move on straight segments at
 constant velocity, so their separation is linear in time and its minimum over
 the step is exact. A contact is an overlap with positive depth (distance
 strictly below the sum of radii); touching is not a collision.
+
+A rectangular robot (:func:`count_rect_collisions`) also turns between two
+instants (its heading linear along the shorter turn): the steps where its
+circumscribed disc (exactly, as above) or its conservative swept area
+(``shape.rect_motions_hit_static``) could touch something are sampled at
+instants between which no point of the robot or the obstacle moves more than
+:data:`RECT_AUDIT_RESOLUTION`, and the true rectangle is tested at each of
+them exactly (``shape.point_rect_distance``, ``shape.rects_hit_static``). A
+contact shallower than half that resolution could pass between two samples.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.geometry import segments_hit_static
+from ompl_checkreset.kinematics import wrap
+from ompl_checkreset.shape import (
+    Rectangle,
+    interpolate_poses,
+    point_rect_distance,
+    rect_motions_hit_static,
+    rects_hit_static,
+)
+
+RECT_AUDIT_RESOLUTION = 0.01  # cells: the most any point moves between two sampled instants of a rectangle's step
 
 
 def _closest_distance(d0: NDArray, dd: NDArray) -> NDArray[np.float64]:
@@ -140,3 +161,46 @@ def count_robot_contacts(paths: NDArray, radii: NDArray) -> tuple[int, NDArray[n
         np.add.at(per, iu[1][onset], 1)
         prev = now
     return events, per
+
+
+def rect_trace_contacts(poses: NDArray, obstacles: NDArray, rect: Rectangle, obstacle_radii: NDArray,
+                        blocked: NDArray[np.bool_], resolution: float = RECT_AUDIT_RESOLUTION) -> NDArray[np.bool_]:
+    """(T, N+1) contacts of a rectangular robot (``poses`` (T+1, 3): centre and heading) during each step, as
+    :func:`trace_contacts` (column ``N``: the static map); sampled as the module docstring says."""
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    obstacles = np.asarray(obstacles, dtype=float)
+    radii = np.asarray(obstacle_radii, dtype=float)
+    steps = len(poses) - 1
+    n = obstacles.shape[1] if obstacles.ndim == 3 else 0
+    now = np.zeros((max(steps, 0), n + 1), dtype=bool)
+    if steps <= 0:
+        return now
+    p0, p1 = poses[:-1], poses[1:]
+    rho = rect.bounding_radius
+    robot_travel = np.hypot(*(p1[:, :2] - p0[:, :2]).T) + rho * np.abs(wrap(p1[:, 2] - p0[:, 2]))
+    if n:
+        near = trace_min_separations(poses[:, :2], obstacles) < rho + radii  # the circumscribed disc: exact
+        for k, i in zip(*np.nonzero(near), strict=True):
+            o0, o1 = obstacles[k, i], obstacles[k + 1, i]
+            cuts = max(1, math.ceil((robot_travel[k] + math.dist(o0, o1)) / resolution))
+            s = np.linspace(0.0, 1.0, cuts + 1)
+            rp, _ = interpolate_poses(p0[k:k + 1], p1[k:k + 1], np.array([cuts]))
+            op = o0 + s[:, None] * (o1 - o0)
+            now[k, i] = bool(np.any(point_rect_distance(rect, op, rp) < radii[i]))
+    maybe = np.flatnonzero(rect_motions_hit_static(rect, p0, p1, blocked))  # conservative: a superset
+    if len(maybe):
+        cuts = np.maximum(1, np.ceil(robot_travel[maybe] / resolution)).astype(np.int64)
+        rp, owner = interpolate_poses(p0[maybe], p1[maybe], cuts)
+        hit = rects_hit_static(rect, rp, blocked)
+        now[maybe[np.unique(owner[hit])], n] = True
+    return now
+
+
+def count_rect_collisions(poses: NDArray, obstacles: NDArray, rect: Rectangle, obstacle_radii: NDArray,
+                          blocked: NDArray[np.bool_]) -> tuple[int, NDArray[np.int64]]:
+    """:func:`count_collisions` for a rectangular robot (``poses`` (T+1, 3)): events and steps with a contact."""
+    now = rect_trace_contacts(poses, obstacles, rect, obstacle_radii, blocked)
+    if len(now) == 0:
+        return 0, np.empty(0, dtype=np.int64)
+    events = int(now[0].sum()) + int(np.sum(now[1:] & ~now[:-1]))
+    return events, np.flatnonzero(now.any(axis=1)).astype(np.int64)

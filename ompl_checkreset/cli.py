@@ -110,6 +110,11 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                    "radius, cells (default 5)")
     p.add_argument("--start-heading", type=float, metavar="THETA", help="the robot's heading at the start, "
                    "radians from +x (default 0)")
+    # A rectangular robot (docs/robots.md, "Shape"): both or neither.
+    p.add_argument("--robot-length", type=float, metavar="L", help="a rectangular robot: its length along "
+                   "its heading, cells (with --robot-width; car, reeds-shepp, diff-drive)")
+    p.add_argument("--robot-width", type=float, metavar="W", help="a rectangular robot: its width across "
+                   "its heading, cells (with --robot-length)")
     p.add_argument("--sensor-range", type=float, help="check range, cells (default: unlimited)")
     p.add_argument("--line-of-sight", action="store_true",
                    help="a check sees only obstacles in sight through the static map")
@@ -211,6 +216,7 @@ _FIELDS = {
     "robot": "robot_model", "turning_radius": "turning_radius", "start_heading": "start_heading",
     "max_turn_rate": "max_turn_rate",
 }
+_FIELDS.update(robot_length="robot_length", robot_width="robot_width")  # a rectangular robot
 _PAIRS = ("obstacle_radius_range", "obstacle_speed_range", "start", "goal")
 
 

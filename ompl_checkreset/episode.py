@@ -55,7 +55,7 @@ def check_reachable(scenario: Scenario, start, goal, pconf: PlannerConfig, cells
     if scenario.static_map is not None:
         from ompl_checkreset.maps import check_connected
 
-        check_connected(scenario.blocked, start, goal, scenario.robot_radius, pconf.margin,
+        check_connected(scenario.blocked, start, goal, scenario.inner_radius, pconf.margin,
                         cells_per_unit=cells_per_unit)
 
 
@@ -75,7 +75,7 @@ def shortest_path_bound(scenario: Scenario, start, goal, margin: float, cells_pe
     from ompl_checkreset.planners.grid_search import grid_path
     from ompl_checkreset.static_planning import ATTACH_REACH, static_planning
 
-    sp = static_planning(scenario.blocked, scenario.robot_radius, margin, cells_per_unit)
+    sp = static_planning(scenario.blocked, scenario.inner_radius, margin, cells_per_unit)
     a, b = sp.attach_nodes(tuple(start)), sp.attach_nodes(tuple(goal))
     if not len(a) or not len(b):
         return straight

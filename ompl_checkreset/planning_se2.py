@@ -82,6 +82,9 @@ class SE2Problem:
     goal_heading: float | None = None
     heading_tolerance: float = 0.3
     exact_free: Callable[[float, float], bool] | None = None
+    # A rectangular robot (ompl_checkreset.shape): its rectangle at the pose is clear of the map. Every
+    # state must pass it too; the raster above is then that of its inscribed disc (a necessary test).
+    pose_free: Callable[[float, float, float], bool] | None = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,9 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
     spec = planner_spec(config.planner)
     valid_xy = raster_validity_fn(problem.blocked, problem.cells_per_unit)
     sx, sy, sh = (float(v) for v in problem.start)
+    # OMPL's SO(2) bounds are [-pi, pi]: a start heading outside them makes the planner find no valid
+    # start and fail at once (a robot that had turned past pi on fallback steps stalled so).
+    sh = float(wrap(sh))
     seed_ompl(seed)
     space = model.state_space()
     set_box(space, problem.lower, problem.upper)
@@ -119,14 +125,16 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
 
     (lx, ly), (hx, hy) = problem.lower, problem.upper
 
-    def valid(x: float, y: float) -> bool:
+    shape_free = problem.pose_free
+
+    def valid(x: float, y: float, h: float) -> bool:
         if not (lx <= x <= hx and ly <= y <= hy):
             return False
-        if near is not None and math.hypot(x - sx, y - sy) <= START_ROOM:
-            return bool(near(x, y))
-        return valid_xy((x, y))
+        close = near is not None and math.hypot(x - sx, y - sy) <= START_ROOM
+        ok = bool(near(x, y)) if close else valid_xy((x, y))
+        return ok and (shape_free is None or bool(shape_free(x, y, h)))
 
-    ss.setStateValidityChecker(lambda s: valid(s.getX(), s.getY()))
+    ss.setStateValidityChecker(lambda s: valid(s.getX(), s.getY(), s.getYaw()))
     si = ss.getSpaceInformation()
     si.setStateValidityCheckingResolution(config.resolution / space.getMaximumExtent())
     start = space.allocState()
@@ -178,6 +186,6 @@ def solve_se2(problem: SE2Problem, model: RobotModel, config: PlannerConfig, see
     pieces = [sample_curve(space, a, b, ds)[:-1] for a, b in zip(states[:-1], states[1:], strict=True)]
     poses = np.vstack([*pieces, np.asarray(states[-1:], dtype=float)]) if pieces else np.asarray(states)
     # OMPL checked the curves at its resolution; the samples handed on are re-checked here.
-    if not all(valid(x, y) for x, y, _ in poses):
+    if not all(valid(x, y, h) for x, y, h in poses):
         return SE2Plan(PlanStatus.FAILED, empty, time.perf_counter() - t_begin, budget.count[0])
     return SE2Plan(PlanStatus.EXACT, poses, time.perf_counter() - t_begin, budget.count[0])

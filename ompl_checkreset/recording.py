@@ -27,6 +27,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from numpy.typing import ArrayLike
 
+from ompl_checkreset.shape import Rectangle, point_rect_distance
 from ompl_checkreset.trace import Trace
 from validity.footprints import Footprints, segment_hit_times
 
@@ -269,18 +270,33 @@ def _record_robot(
     n = trace.obstacles.shape[1]
     rec.log(at.goal, rr.Points2D([trace.goal], radii=_legible([trace.goal_tolerance], trace, "goal"),
                                  colors=[goal_color], labels=["goal"], draw_order=_DRAW_ORDER["goal"]), static=True)
+    rect = trace.robot_length is not None
+    # A rectangle's robot_radius is its circumscribed disc's: its centre is drawn as its inscribed disc.
+    body = 0.5 * min(trace.robot_length, trace.robot_width) if rect else trace.robot_radius
     rec.send_columns(
         at.robot,
         indexes=[times, sim],
         columns=rr.Points2D.columns(
             positions=trace.robot,
-            radii=np.repeat(_legible([trace.robot_radius], trace, "robot"), steps + 1),
+            radii=np.repeat(_legible([body], trace, "robot"), steps + 1),
             colors=np.tile([color], (steps + 1, 1)),
         ),
     )
+    if rect:
+        # The rectangle at its heading: a closed outline per instant (Boxes2D has no rotation in 2D).
+        corners = Rectangle(trace.robot_length, trace.robot_width).corners(
+            np.column_stack([trace.robot, trace.robot_heading]))
+        outline = np.concatenate([corners, corners[:, :1]], axis=1)  # (T+1, 5, 2)
+        rec.send_columns(
+            f"{at.robot}/shape",
+            indexes=[times, sim],
+            columns=rr.LineStrips2D.columns(strips=outline, colors=np.tile([color], (steps + 1, 1)),
+                                            radii=np.full(steps + 1, rr.Radius.ui_points(_MIN_PT["travelled"]),
+                                                          dtype=np.float32)).partition([1] * (steps + 1)),
+        )
     if trace.robot_heading is not None:
         # A car, Reeds-Shepp car or differential drive: its heading as an arrow from its centre.
-        length = max(3.0 * trace.robot_radius, 1.5)
+        length = max(3.0 * body, 0.75 * trace.robot_length if rect else 0.0, 1.5)
         vec = length * np.column_stack([np.cos(trace.robot_heading), np.sin(trace.robot_heading)])
         rec.send_columns(
             f"{at.robot}/heading",
@@ -324,8 +340,14 @@ def _record_robot(
         rec.log(f"{at.metrics}/{key}", rr.SeriesLines(colors=[default_color if series is None else color],
                                                       names=[name if series is None else series]), static=True)
     if n:
-        d = np.hypot(*(trace.robot[:, None, :] - trace.obstacles).transpose(2, 0, 1))
-        clearance = np.min(d - trace.obstacle_radius - trace.robot_radius, axis=1)
+        if rect:  # the true rectangle's distance to each obstacle
+            poses = np.repeat(np.column_stack([trace.robot, trace.robot_heading]), n, axis=0)
+            d = point_rect_distance(Rectangle(trace.robot_length, trace.robot_width), trace.obstacles.reshape(-1, 2),
+                                    poses).reshape(-1, n)
+            clearance = np.min(d - trace.obstacle_radius, axis=1)
+        else:
+            d = np.hypot(*(trace.robot[:, None, :] - trace.obstacles).transpose(2, 0, 1))
+            clearance = np.min(d - trace.obstacle_radius - trace.robot_radius, axis=1)
         rec.send_columns(f"{at.metrics}/clearance", indexes=[times, sim],
                          columns=rr.Scalars.columns(scalars=clearance))
     cum = np.searchsorted(np.sort(trace.checks), seq, side="right")

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ompl_checkreset.audit import count_collisions
+from ompl_checkreset.audit import count_collisions, count_rect_collisions
 from ompl_checkreset.path import polyline_length
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.scenario import Scenario
@@ -207,7 +207,7 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
         time=np.arange(len(robots_arr)) * dt,
         robot=robots_arr,
         obstacles=np.asarray(obstacles).reshape(len(robots_arr), -1, 2),
-        robot_radius=scenario.robot_radius,
+        robot_radius=scenario.bounding_radius,  # a rectangle's circumscribed disc (its footprints')
         obstacle_radius=world.radii.copy(),
         robot_speed=scenario.robot_speed,
         obstacle_speed=world.speeds.copy(),
@@ -226,6 +226,8 @@ def build_trace(scenario: Scenario, world, sensor, plans: list, robots: list, ob
         footprint=scenario.footprint,
         risk_eps=scenario.risk_eps if scenario.footprint == "risk" else float("nan"),
         robot_heading=None if headings is None else np.asarray(headings[: len(robots_arr)], dtype=float),
+        robot_length=scenario.robot_length,
+        robot_width=scenario.robot_width,
     )
 
 
@@ -243,8 +245,13 @@ def episode_result(scenario: Scenario, planner: str, policy: str, stats: PolicyS
     path_length = polyline_length(robot_arr)
     dt = scenario.dt
     # The audit: continuous time, on the straight segments between steps.
-    collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, radii,
-                                             scenario.blocked)
+    if scenario.robot_shape is None:
+        collisions, bad_steps = count_collisions(robot_arr, obstacle_arr, scenario.robot_radius, radii,
+                                                 scenario.blocked)
+    else:  # the rectangle at its heading (audit.count_rect_collisions)
+        poses = np.column_stack([robot_arr, trace.robot_heading])
+        collisions, bad_steps = count_rect_collisions(poses, obstacle_arr, scenario.robot_shape, radii,
+                                                      scenario.blocked)
     if collisions:
         log.warning("%d collision(s); contact during steps %s", collisions, bad_steps.tolist()[:20])
     steps = trace.steps

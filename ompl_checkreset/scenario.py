@@ -95,6 +95,11 @@ class Scenario:
         turning_radius: the car models' minimum turning radius, cells.
         max_turn_rate: the diff-drive's angular speed bound, radians per time unit.
         start_heading: the robot's heading at the start, radians from +x.
+        robot_length, robot_width: a rectangular robot (both or neither), cells: ``robot_length``
+            along its heading, ``robot_width`` across, centred on its reference point (the pose the
+            planner and the trace use) for every model (:mod:`ompl_checkreset.shape`, docs/robots.md);
+            only for a model with a heading. ``None``: the disc of ``robot_radius``, which a rectangle
+            does not use.
         robots: optional fleet, a list of ``(start, goal)`` pairs, one per
             robot (TOML: ``[[robots]]`` tables with ``start`` and ``goal``);
             ``None``: one robot from ``start`` to ``goal``. Every robot has
@@ -139,6 +144,8 @@ class Scenario:
     turning_radius: float = 5.0
     max_turn_rate: float = 1.0
     start_heading: float = 0.0
+    robot_length: float | None = None
+    robot_width: float | None = None
     optimal_length: float | None = None
     bucket: int | None = None
 
@@ -220,6 +227,7 @@ class Scenario:
                 m = m.copy()
                 m.setflags(write=False)
             fix("static_map", m)
+        self._check_robot_shape()
         for name in ("start", "goal"):
             fix(name, self._robot_position(name, getattr(self, name)))
         for name in ("obstacle_radius_range", "obstacle_speed_range"):
@@ -266,6 +274,61 @@ class Scenario:
         if self.robot_model != "disc" and self.robots is not None:
             raise ConfigError("robot_model", f"a fleet of {self.robot_model} robots is not built yet; "
                               "fleets are of disc robots")
+        self._check_rectangle_start()
+
+    # -- a rectangular robot (ompl_checkreset.shape) ----------------------------------------------------
+
+    def _check_robot_shape(self) -> None:
+        """``robot_length`` and ``robot_width``: both or neither, finite numbers > 0 (the start's fit at its
+        heading is tested with the robot model, :meth:`_check_rectangle_start`)."""
+        length, width = self.robot_length, self.robot_width
+        if (length is None) != (width is None):
+            given, missing = ("robot_length", "robot_width") if width is None else ("robot_width", "robot_length")
+            raise ConfigError(missing, f"must be given with {given} (a rectangle needs both; neither: a disc)")
+        for name in ("robot_length", "robot_width"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or \
+                    not math.isfinite(v) or not 0 < v <= MAX_SIDE:
+                raise ConfigError(name, f"must be a finite number in (0, {MAX_SIDE}] cells, got {quote(v)}")
+            object.__setattr__(self, name, float(v))
+
+    def _check_rectangle_start(self) -> None:
+        if self.robot_shape is None:
+            return
+        if self.robot_model == "disc":
+            raise ConfigError("robot_length", "a rectangular robot needs a heading: robot_model car, reeds-shepp "
+                              "or diff-drive (a disc robot has none)")
+        from ompl_checkreset.shape import rects_hit_static
+
+        x, y = self.start
+        if rects_hit_static(self.robot_shape, np.array([[x, y, self.start_heading]]), self.blocked)[0]:
+            raise ConfigError("start", f"the {self.robot_length:g} x {self.robot_width:g} robot at ({x:g}, {y:g}) "
+                              f"heading {self.start_heading:g} rad overlaps a static cell or leaves the map; move "
+                              "it or turn it (start_heading)")
+
+    @property
+    def robot_shape(self):
+        """The robot's :class:`~ompl_checkreset.shape.Rectangle`, ``None`` for a disc robot."""
+        if self.robot_length is None:
+            return None
+        from ompl_checkreset.shape import Rectangle
+
+        return Rectangle(self.robot_length, self.robot_width)
+
+    @property
+    def bounding_radius(self) -> float:
+        """A disc about the reference point that holds the robot at any heading: ``robot_radius``, or a
+        rectangle's circumscribed radius (the footprints and every disc test of the belief use it)."""
+        return self.robot_radius if self.robot_length is None else 0.5 * math.hypot(self.robot_length,
+                                                                                       self.robot_width)
+
+    @property
+    def inner_radius(self) -> float:
+        """A disc about the reference point the robot holds at any heading: ``robot_radius``, or half a
+        rectangle's shorter side (the planning raster's margin: a necessary test, the shape decides)."""
+        return self.robot_radius if self.robot_length is None else 0.5 * min(self.robot_length, self.robot_width)
 
     @property
     def motion_model(self):
@@ -309,7 +372,7 @@ class Scenario:
     def _robot_position(self, name: str, value: Any) -> tuple[float, float]:
         """``value`` as a robot centre that keeps the robot inside the map and off static cells."""
         p = as_point(name, value)
-        r = self.robot_radius
+        r = self.inner_radius  # a rectangle's start is tested at its heading too (_check_rectangle_start)
         if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
             raise ConfigError(
                 name,
@@ -317,8 +380,9 @@ class Scenario:
                 f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
             )
         if discs_hit_static([p], r, self.blocked)[0]:
+            what = "robot_radius" if self.robot_length is None else "the robot"
             raise ConfigError(name, f"the robot (radius {r:g}) does not fit at ({p[0]:g}, {p[1]:g}): its disc "
-                              "overlaps a static (blocked) cell; move it or make robot_radius smaller")
+                              f"overlaps a static (blocked) cell; move it or make {what} smaller")
         return p
 
     def _check_robots(self, robots: Any) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:

@@ -58,6 +58,9 @@ class Trace:
         robot_heading: (T+1,) the robot's heading at each instant, radians, for a
             robot model with one (``car``, ``reeds-shepp``); ``None`` (absent
             from the file) for the disc robot.
+        robot_length, robot_width: a rectangular robot's size, cells, centred on ``robot`` at
+            ``robot_heading`` (``robot_radius`` is then its circumscribed disc's, the radius its
+            footprints were inflated by); ``None`` (absent from the file) for a disc robot.
     """
 
     time: NDArray[np.float64]
@@ -82,6 +85,8 @@ class Trace:
     footprint: str
     risk_eps: float = float("nan")
     robot_heading: NDArray[np.float64] | None = None
+    robot_length: float | None = None
+    robot_width: float | None = None
 
     @property
     def steps(self) -> int:
@@ -151,9 +156,12 @@ _LAYOUT: dict[str, tuple[str, tuple[str | int, ...]]] = {
     "footprint": ("str", ()),
     "risk_eps": ("float", ()),
     "robot_heading": ("float", ("T1",)),
+    "robot_length": ("float", ()),
+    "robot_width": ("float", ()),
 }
-# Traces written before these existed load with nan; robot_heading is absent for a disc robot.
-_OPTIONAL = ("risk_eps", "robot_heading")
+# Traces written before these existed load with nan; robot_heading is absent for a disc robot, the
+# rectangle's size for any but a rectangular one.
+_OPTIONAL = ("risk_eps", "robot_heading", "robot_length", "robot_width")
 _KINDS = {"float": "fiu", "int": "iu", "bool": "b", "str": "U"}
 # Most a size may be (T1 and N also by their product, below).
 _MOST = {"T1": MAX_STEPS + 1, "N": MAX_OBSTACLES, "H": MAX_SIDE, "W": MAX_SIDE, "M": MAX_PLAN_POINTS,
@@ -348,7 +356,17 @@ def _check_values(a: dict[str, np.ndarray]) -> dict[str, Any]:
     seed = int(a["seed"])
     if not 0 <= seed < 2**63:
         raise _ArrayError("seed", f"must be in [0, 2**63), got {quote(seed)}")
+    if ("robot_length" in a) != ("robot_width" in a):
+        raise _ArrayError("robot_width" if "robot_length" in a else "robot_length",
+                          "must be present with the other side of the rectangle")
+    if "robot_length" in a and "robot_heading" not in a:
+        raise _ArrayError("robot_heading", "must be present for a rectangular robot")
     out: dict[str, Any] = dict(a)
+    for name in ("robot_length", "robot_width"):
+        if name in a:
+            if not a[name] > 0:
+                raise _ArrayError(name, f"must be > 0, got {float(a[name])!r}")
+            out[name] = float(a[name])
     for name in ("robot_radius", "robot_speed", "dt", "goal_tolerance"):
         out[name] = float(a[name])
     out.update(seed=seed, footprint=footprint, risk_eps=eps)

@@ -39,7 +39,7 @@ def spawn_obstacles(scenario: Scenario, rng: np.random.Generator, radius: float 
     n = scenario.obstacle_count
     # With radii that differ, every obstacle is placed as if it had the largest (conservative).
     r = scenario.obstacle_radius if radius is None else radius
-    keep_out = scenario.robot_radius + r + scenario.spawn_clearance
+    keep_out = scenario.bounding_radius + r + scenario.spawn_clearance
     # Clear of every robot's start and goal (a fleet's too; repeats change nothing).
     anchors = [scenario.start, scenario.goal] + [p for pair in scenario.robots or () for p in pair]
     out = np.empty((0, 2))

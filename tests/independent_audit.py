@@ -12,6 +12,15 @@ counts as blocked. Overlap means positive depth (touching is fine).
 Within one step every body moves on a straight segment at constant velocity,
 so the auditor samples each step at ``substeps + 1`` evenly spaced instants
 (both ends included) and tests every sampled configuration.
+
+A rectangular robot (a trace with ``robot_length`` and ``robot_width``): a
+``robot_length`` x ``robot_width`` rectangle centred on ``robot``, its length
+along ``robot_heading``, turning between two instants at a constant rate
+along the shorter turn (docs/robots.md). At each sampled instant its corners
+are rotated out explicitly; an obstacle touches it when the obstacle's
+centre is inside it or nearer than its radius to one of its four edges; it
+overlaps a blocked cell when clipping it to the cell (Sutherland-Hodgman)
+leaves a positive area, and the map's outside when a corner leaves the map.
 """
 
 from __future__ import annotations
@@ -164,6 +173,9 @@ def audit_trace(trace, substeps: int = 50) -> AuditReport:
         obs = np.concatenate([obs, obs], axis=0)
         steps = 1
 
+    rect = getattr(trace, "robot_length", None) is not None
+    if rect:  # the robot's own contacts; the obstacles' with the map below
+        _audit_rectangle(rep, trace, robot, obs, orad, blocked, s, steps)
     chunk = max(1, 20000 // max(1, (n + 1) * len(s)))
     for k0 in range(0, steps, chunk):
         k1 = min(steps, k0 + chunk)
@@ -171,7 +183,7 @@ def audit_trace(trace, substeps: int = 50) -> AuditReport:
         rpos = r0[:, None, :] + s[None, :, None] * (r1 - r0)[:, None, :]  # (C, S, 2)
         # Robot vs the static map.
         over = discs_overlap_blocked(rpos.reshape(-1, 2), rr, blocked).reshape(rpos.shape[:2])
-        if over.any():
+        if over.any() and not rect:
             clear = clearance_to_blocked(rpos.reshape(-1, 2), blocked, rr + 1).reshape(rpos.shape[:2])
             for c in np.flatnonzero(over.any(axis=1)):
                 rep.static_overlaps.append((int(k0 + c), float(clear[c].min())))
@@ -184,7 +196,8 @@ def audit_trace(trace, substeps: int = 50) -> AuditReport:
         dmin = dist.min(axis=1)  # (C, N)
         lim = rr + orad[None, :] - TOL
         for c, i in zip(*np.nonzero(dmin < lim), strict=True):
-            rep.obstacle_contacts.append((int(k0 + c), int(i), float(dmin[c, i]), float(rr + orad[i])))
+            if not rect:  # (a rectangle's contacts: _audit_rectangle)
+                rep.obstacle_contacts.append((int(k0 + c), int(i), float(dmin[c, i]), float(rr + orad[i])))
         # Obstacles vs the static map (radii may differ per obstacle).
         for rad in np.unique(orad):
             sel = np.flatnonzero(orad == rad)
@@ -212,3 +225,103 @@ def plan_static_overlaps(vertices, radius: float, blocked: np.ndarray, spacing: 
         if discs_overlap_blocked(pts, radius, blocked).any():
             bad.append(i)
     return bad
+
+
+# -- a rectangular robot -----------------------------------------------------------------------------
+
+
+def rectangle_corners(x: float, y: float, heading: float, length: float, width: float) -> np.ndarray:
+    """(4, 2) the rectangle's corners, counter-clockwise: front left, rear left, rear right, front right."""
+    fwd = np.array([np.cos(heading), np.sin(heading)])
+    left = np.array([-np.sin(heading), np.cos(heading)])
+    c = np.array([x, y])
+    return np.array([c + 0.5 * length * fwd + 0.5 * width * left, c - 0.5 * length * fwd + 0.5 * width * left,
+                     c - 0.5 * length * fwd - 0.5 * width * left, c + 0.5 * length * fwd - 0.5 * width * left])
+
+
+def distance_to_polygon(q: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(M,) distance from points ``q`` (M, 2) to the convex polygon ``corners`` (M, V, 2), counter-clockwise
+    (0 inside): the nearest of its edges, unless every edge has the point on its left."""
+    a = corners
+    b = np.roll(corners, -1, axis=1)
+    e = b - a
+    w = q[:, None, :] - a
+    cross = e[..., 0] * w[..., 1] - e[..., 1] * w[..., 0]
+    inside = np.all(cross >= 0, axis=1)
+    ll = np.sum(e * e, axis=2)
+    t = np.clip(np.sum(w * e, axis=2) / ll, 0.0, 1.0)
+    near = a + t[..., None] * e
+    d = np.hypot(*(q[:, None, :] - near).transpose(2, 0, 1)).min(axis=1)
+    return np.where(inside, 0.0, d)
+
+
+def _clip(poly: list, inside, cut) -> list:
+    out = []
+    for i, p in enumerate(poly):
+        prev = poly[i - 1]
+        if inside(p):
+            if not inside(prev):
+                out.append(cut(prev, p))
+            out.append(p)
+        elif inside(prev):
+            out.append(cut(prev, p))
+    return out
+
+
+def clipped_area(corners: np.ndarray, c: int, r: int) -> float:
+    """Area of the polygon ``corners`` inside the unit square ``[c, c+1] x [r, r+1]`` (Sutherland-Hodgman)."""
+    poly = [tuple(p) for p in corners]
+    for axis, bound, keep_below in ((0, c, False), (0, c + 1, True), (1, r, False), (1, r + 1, True)):
+        def inside(p, axis=axis, bound=bound, keep_below=keep_below):
+            return p[axis] <= bound if keep_below else p[axis] >= bound
+
+        def cut(p, q, axis=axis, bound=bound):
+            f = (bound - p[axis]) / (q[axis] - p[axis])
+            return (p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1]))
+
+        poly = _clip(poly, inside, cut)
+        if len(poly) < 3:
+            return 0.0
+    x = np.array([p[0] for p in poly])
+    y = np.array([p[1] for p in poly])
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+def rectangle_overlaps_map(corners: np.ndarray, blocked: np.ndarray, area_tol: float = 1e-9) -> bool:
+    """Whether the rectangle ``corners`` (4, 2) overlaps a blocked cell (positive area) or leaves the map."""
+    h, w = blocked.shape
+    if corners[:, 0].min() < -TOL or corners[:, 1].min() < -TOL or corners[:, 0].max() > w + TOL \
+            or corners[:, 1].max() > h + TOL:
+        return True
+    c0, c1 = int(np.floor(corners[:, 0].min())), int(np.floor(corners[:, 0].max()))
+    r0, r1 = int(np.floor(corners[:, 1].min())), int(np.floor(corners[:, 1].max()))
+    for r in range(max(0, r0), min(h - 1, r1) + 1):
+        for c in range(max(0, c0), min(w - 1, c1) + 1):
+            if blocked[r, c] and clipped_area(corners, c, r) > area_tol:
+                return True
+    return False
+
+
+def _audit_rectangle(rep: AuditReport, trace, robot, obs, orad, blocked, s, steps) -> None:
+    length, width = float(trace.robot_length), float(trace.robot_width)
+    heading = np.asarray(trace.robot_heading, dtype=float)
+    if len(heading) < len(robot):  # the single-instant case above doubled the robot's row
+        heading = np.concatenate([heading, heading])
+    reach = 0.5 * np.hypot(length, width)
+    n = obs.shape[1]
+    for k in range(steps):
+        turn = (heading[k + 1] - heading[k] + np.pi) % (2 * np.pi) - np.pi
+        pos = robot[k] + s[:, None] * (robot[k + 1] - robot[k])  # (S, 2)
+        hs = heading[k] + s * turn
+        corners = np.array([rectangle_corners(px, py, hh, length, width) for (px, py), hh in zip(pos, hs,
+                                                                                                strict=True)])
+        # The map: only instants whose circumscribed disc reaches blocked space need the clipping.
+        near = clearance_to_blocked(pos, blocked, reach + 1) < reach + TOL
+        bad = [j for j in np.flatnonzero(near) if rectangle_overlaps_map(corners[j], blocked)]
+        if bad:
+            rep.static_overlaps.append((k, float(clearance_to_blocked(pos[bad], blocked, reach + 1).min())))
+        for i in range(n):
+            op = obs[k, i] + s[:, None] * (obs[k + 1, i] - obs[k, i])
+            d = distance_to_polygon(op, corners)
+            if d.min() < orad[i] - TOL:
+                rep.obstacle_contacts.append((k, i, float(d.min()), float(orad[i])))

@@ -67,7 +67,7 @@ class Belief:
             centers=np.zeros((len(sensor), 2)),
             seen_at=np.zeros(len(sensor)),
             speeds=self._speeds,
-            base_radius=self._radii + sc.robot_radius,
+            base_radius=self._radii + sc.bounding_radius,  # a rectangle: its circumscribed disc
             shape=sc.footprint_shape,
             risk_eps=sc.risk_eps if sc.footprint == "risk" else None,
             dt=sc.dt,
@@ -81,7 +81,7 @@ class Belief:
             if sensor.line_of_sight and sc.blocked.any():
                 # One step of the fastest obstacle, both radii and the raster's discretization
                 # (validity.unseen: two half-diagonals, and one more for the robot's own sub-cell).
-                self.stand_reach = (sc.max_obstacle_radius + sc.robot_radius + sc.max_obstacle_speed * sc.dt
+                self.stand_reach = (sc.max_obstacle_radius + sc.bounding_radius + sc.max_obstacle_speed * sc.dt
                                     + 1.5 * np.sqrt(2.0) / k + 0.05)
         self._fold_in(obs.ids, robot, obs.time, sensor)
         return obs
@@ -141,7 +141,7 @@ class Belief:
             def region(prior: UnseenRegion, who: NDArray[np.bool_]) -> UnseenRegion:
                 n = int(who.sum())
                 speed = float(self._speeds[who].max()) if n else 0.0
-                radius = float(self._radii[who].max()) + sc.robot_radius if n else 0.0
+                radius = float(self._radii[who].max()) + sc.bounding_radius if n else 0.0
                 return prior.observe(t, cleared, origin, count=n, speed=speed, base_radius=radius,
                                      passable=passable)
 

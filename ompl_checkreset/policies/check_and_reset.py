@@ -275,7 +275,7 @@ class CheckAndReset:
         obs = self.belief.survey(sensor, robot)
         c = self.config
         if c.kalman:
-            self.warning = KalmanWarning(len(sensor), self.scenario.dt, self.scenario.robot_radius,
+            self.warning = KalmanWarning(len(sensor), self.scenario.dt, self.scenario.bounding_radius,
                                          horizon=c.warning_horizon, distance=c.warning_distance,
                                          min_interval=c.min_check_interval)
             self.warning.update(obs)

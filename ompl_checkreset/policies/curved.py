@@ -51,6 +51,7 @@ from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetCo
 from ompl_checkreset.policies.plans import Marker, Plan
 from ompl_checkreset.policies.replanning import XYReplanner, _seed
 from ompl_checkreset.scenario import Scenario
+from ompl_checkreset.shape import StaticShapeTest, rect_motions_hit_static
 
 LOCAL_REACH = 4.0  # turning radii along the grid path: where a local plan's waypoint lies
 LOCAL_TOLERANCE = 1.0  # cells: how near the waypoint a local plan ends
@@ -72,6 +73,8 @@ class CurvedReplanner(XYReplanner):
         self.model = scenario.motion_model
         self.heading = float(scenario.start_heading)
         self.last_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        rect = scenario.robot_shape
+        self._shape = None if rect is None else StaticShapeTest(rect, scenario.blocked)
 
     def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
              marker: Marker | None = None) -> Plan | None:
@@ -122,10 +125,11 @@ class CurvedReplanner(XYReplanner):
     def _solve(self, t: float, robot: NDArray, blocked: NDArray[np.bool_], goal: NDArray, tolerance: float,
                effort: int) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         sc = self.scenario
-        r, static = sc.robot_radius, sc.blocked
+        r, static = self.radius, sc.blocked
         problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
                              (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
-                             tolerance, exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
+                             tolerance, exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0],
+                             pose_free=None if self._shape is None else self._shape.free)
         budget = self.planner.max_iterations * 4 ** min(effort, 3)
         step = sc.robot_speed * sc.dt
         res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
@@ -142,8 +146,7 @@ class CurvedReplanner(XYReplanner):
         poses = poses[keep]
         if len(poses) < 2:
             return None
-        a, b = poses[:-1, :2], poses[1:, :2]
-        if segments_hit_static(a, b, sc.robot_radius, sc.blocked).any():  # the chords the robot drives
+        if motions_hit_static(sc, poses[:-1], poses[1:]).any():  # the chords the robot drives
             return None
         times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
         return poses, times
@@ -161,11 +164,33 @@ class DiffDriveReplanner(XYReplanner):
         super().__init__(scenario, planner, rng, stats, cells_per_unit=cells_per_unit)
         self.heading = float(scenario.start_heading)
         self.last_profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        # A rectangle plans on its inscribed disc's raster, then tests its turns and segments; where they
+        # meet a wall, on its circumscribed disc's (every turn in place is free there): ``_wide``.
+        self._wide = None if scenario.robot_shape is None else XYReplanner(
+            scenario, planner, rng, stats, cells_per_unit=cells_per_unit, radius=scenario.bounding_radius)
 
     def plan(self, t: float, robot: NDArray, belief: Belief, *, effort: int = 0,
              marker: Marker | None = None) -> Plan | None:
+        out = self._turned(t, super().plan(t, robot, belief, effort=effort, marker=marker))
+        if self._wide is not None and out is not None and self._hits_map(out):
+            out = self._turned(t, self._wide.plan(t, robot, belief, effort=effort, marker=marker))
+            if out is not None and self._hits_map(out):
+                out = None
+        if out is None:
+            return None
+        plan, profile = out
+        self.last_profile = profile
+        return plan
+
+    def _hits_map(self, out: tuple[Plan, tuple[NDArray, NDArray]]) -> bool:
+        """Whether the rectangle meets the map on a step of the plan (turns in place and segments)."""
+        plan, (ht, hh) = out
+        poses = np.column_stack([plan.knots, np.interp(plan.times, ht, hh)])
+        return bool(motions_hit_static(self.scenario, poses[:-1], poses[1:]).any())
+
+    def _turned(self, t: float, xy: Plan | None) -> tuple[Plan, tuple[NDArray, NDArray]] | None:
+        """``xy`` with a turn in place at the start of each segment, and the heading profile."""
         sc = self.scenario
-        xy = super().plan(t, robot, belief, effort=effort, marker=marker)
         if xy is None:
             return None
         rate = sc.max_turn_rate * sc.dt
@@ -190,8 +215,8 @@ class DiffDriveReplanner(XYReplanner):
             times.append(clock)
             ht.append(clock)
             hh.append(heading)
-        self.last_profile = (np.asarray(ht), np.asarray(hh))
-        return Plan(np.asarray(knots, dtype=float), np.asarray(times, dtype=float), partial=False, marked=xy.marked)
+        plan = Plan(np.asarray(knots, dtype=float), np.asarray(times, dtype=float), partial=False, marked=xy.marked)
+        return plan, (np.asarray(ht), np.asarray(hh))
 
 
 class CurvedCheckAndReset(CheckAndReset):
@@ -274,18 +299,36 @@ def curved_fallback_step(t: float, robot: NDArray, heading: float, belief: Belie
     poses += [arc_end(x, y, heading, L, c) for L, c in arcs]
     cand = np.array([p[:2] for p in poses])
     here = np.broadcast_to(robot, cand.shape)
-    ok = ~segments_hit_static(np.ascontiguousarray(here), cand, sc.robot_radius, sc.blocked)
-    lo, hi = sc.robot_radius, np.array([sc.width, sc.height]) - sc.robot_radius
-    ok &= np.all((cand >= lo - 1e-9) & (cand <= hi + 1e-9), axis=1)
-    ok[np.all(cand == robot, axis=1)] = True  # standing still (turning or not) is always a motion it may make
+    if sc.robot_shape is None:
+        ok = ~segments_hit_static(np.ascontiguousarray(here), cand, sc.robot_radius, sc.blocked)
+        lo, hi = sc.robot_radius, np.array([sc.width, sc.height]) - sc.robot_radius
+        ok &= np.all((cand >= lo - 1e-9) & (cand <= hi + 1e-9), axis=1)
+        ok[np.all(cand == robot, axis=1)] = True  # standing still (turning or not) is always a motion it may make
+    else:
+        # The rectangle over each candidate motion (its map edge too); a turn in place can meet a wall.
+        ok = ~motions_hit_static(sc, np.array([poses[0]] * len(poses)), np.array(poses))
+        ok[0] = True  # standing still is always a motion it may make
     safe = ok & belief.segments_clear(here, cand, t, t + sc.dt)
     if belief.unseen is not None:
         safe[safe] = belief.standable(cand[safe])
     if safe.any():
         idx = np.flatnonzero(safe)
         best = int(idx[np.argmin(np.hypot(*(cand[idx] - goal).T), axis=0)])
-        return cand[best].copy(), poses[best][2], True
+        return cand[best].copy(), float(wrap(poses[best][2])), True
     idx = np.flatnonzero(ok)
     clear = belief.clearance(cand[idx], t + sc.dt)
     best = int(idx[np.argmax(clear)])
-    return cand[best].copy(), poses[best][2], False
+    # Wrapped: OMPL's curve spaces hold a heading in [-pi, pi] and refuse a start outside it.
+    return cand[best].copy(), float(wrap(poses[best][2])), False
+
+
+def motions_hit_static(scenario: Scenario, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
+    """(M,) whether the robot meets the map over each motion ``p0[i] -> p1[i]`` (poses (M, 3); the
+    simulation's motion: position linear, heading linear along the shorter turn): the disc's exact
+    segment test, or the rectangle's conservative swept test (``shape.rect_motions_hit_static``)."""
+    sc = scenario
+    p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+    if sc.robot_shape is None:
+        return segments_hit_static(np.ascontiguousarray(p0[:, :2]), np.ascontiguousarray(p1[:, :2]),
+                                   sc.robot_radius, sc.blocked)
+    return rect_motions_hit_static(sc.robot_shape, p0, p1, sc.blocked)

@@ -41,13 +41,16 @@ class _RasterPlanning:
     centre's bounds and the static part of the planning raster."""
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
-                 cells_per_unit: int, static: NDArray[np.bool_] | None = None):
+                 cells_per_unit: int, static: NDArray[np.bool_] | None = None, radius: float | None = None):
         self.scenario = scenario
         self.planner = planner
         self.cells_per_unit = cells_per_unit
         self._rng = rng
         self._stats = stats
-        r = scenario.robot_radius
+        # The disc the raster keeps off the walls: the robot's, or a rectangle's inscribed one (the
+        # rectangle's own test decides the rest, policies/curved.py) unless ``radius`` says otherwise.
+        r = scenario.inner_radius if radius is None else radius
+        self.radius = r
         self.lower, self.upper = (r, r), (scenario.width - r, scenario.height - r)
         # Margin of half a motion-checking step: sampled motions cannot cut
         # a corner of a blocked cell between samples (docs/concepts.md). One per map (static_planning).
@@ -68,12 +71,12 @@ class XYReplanner(_RasterPlanning):
     """
 
     def __init__(self, scenario: Scenario, planner: PlannerConfig, rng: np.random.Generator, stats: PolicyStats,
-                 *, cells_per_unit: int = 2, horizon: float = 0.0):
-        super().__init__(scenario, planner, rng, stats, cells_per_unit)
+                 *, cells_per_unit: int = 2, horizon: float = 0.0, radius: float | None = None):
+        super().__init__(scenario, planner, rng, stats, cells_per_unit, radius=radius)
         self.horizon = horizon
 
     def _segment_ok(self, a: NDArray, b: NDArray) -> bool:
-        return not segments_hit_static(a, b, self.scenario.robot_radius, self.scenario.blocked)[0]
+        return not segments_hit_static(a, b, self.radius, self.scenario.blocked)[0]
 
     def raster(self, t: float, robot: NDArray, belief: Belief, inflate: bool,
                marker: Marker | None = None) -> tuple[NDArray[np.bool_], int]:
