@@ -76,6 +76,7 @@ def test_a_car_never_moves_sideways_even_without_a_plan():
         sc = ocr.preset("dense", seed=seed, robot_model="car", turning_radius=5.0, max_steps=300)
         res = ocr.run_episode(sc)
         assert violations(sc.motion_model, _poses(res.trace), sc.dt) == [], seed
+        assert np.all(np.abs(res.trace.robot_heading) <= math.pi), seed  # wrapped, after fallback arcs too
         fell_back += res.fallback_steps
         if fell_back:
             break
@@ -121,3 +122,17 @@ def test_a_recording_draws_the_heading(tmp_path):
     rows = {c.entity_path: c.num_rows for c in RrdReader(str(path)).stream() if not c.is_static}
     assert rows.get("/world/robot/heading", 0) == res.trace.steps + 1, sorted(rows)
 
+
+
+@pytest.mark.parametrize("heading", [3.82, -3.5, 7.0])
+def test_a_start_heading_beyond_pi_is_planned_from(heading):
+    # OMPL's curve spaces bound a heading to [-pi, pi] and fail at once from a start outside it: a robot
+    # whose fallback steps had turned it past pi stalled so in the maze (no plan ever again).
+    from ompl_checkreset.planning import PlannerConfig, PlanStatus
+    from ompl_checkreset.planning_se2 import SE2Problem, solve_se2
+
+    problem = SE2Problem(np.zeros((80, 80), dtype=bool), 2, (0.5, 0.5), (39.5, 39.5), (10.0, 10.0, heading),
+                         (30.0, 30.0), 1.0)
+    res = solve_se2(problem, RobotModel("reeds-shepp", turning_radius=3.0), PlannerConfig("RRT"), 7, ds=1.0)
+    assert res.status is PlanStatus.EXACT
+    assert res.poses[0, 2] == pytest.approx(float(np.angle(np.exp(1j * heading))))
