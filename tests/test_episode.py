@@ -23,7 +23,8 @@ from ompl_checkreset import ConfigError, Outcome, Trace, preset, run_episode
 
 SEEDS = range(50)
 TRACE_FIELDS = [f.name for f in fields(Trace)]
-DISC_TRACE_FIELDS = [f for f in TRACE_FIELDS if f != "robot_heading"]  # a disc robot's trace has no heading
+# A disc robot's trace has no heading and no rectangle.
+DISC_TRACE_FIELDS = [f for f in TRACE_FIELDS if f not in ("robot_heading", "robot_length", "robot_width")]
 
 
 # -- helpers ------------------------------------------------------------------
