@@ -118,8 +118,13 @@ def sample_curve(space, a: tuple[float, float, float], b: tuple[float, float, fl
 
 
 def _gear(pose, u: float, length: float) -> int:
-    """+1 moving forward along the heading at fraction ``u``, -1 in reverse (a finite difference)."""
-    du = min(1e-6, 0.25 / max(length, 1e-9))
+    """+1 moving forward along the heading at fraction ``u``, -1 in reverse (a finite difference).
+
+    The difference spans about 1e-8 cells of the curve: within that of a cusp the gear is ambiguous, so
+    the bisection places a cusp that near the true one (with 1e-6 of the fraction, 1e-5 cells of a long
+    curve, a knot past the cusp made the step between the two turn a few percent more than its chord
+    allows)."""
+    du = min(1e-6, 1e-8 / max(length, 1e-9))
     lo, hi = (u, u + du) if u + du <= 1.0 else (u - du, u)
     (x0, y0, h0), (x1, y1, _) = pose(lo), pose(hi)
     return 1 if (x1 - x0) * math.cos(h0) + (y1 - y0) * math.sin(h0) >= 0 else -1
