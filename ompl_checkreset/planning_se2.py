@@ -3,7 +3,9 @@
 Used by the loop of :mod:`ompl_checkreset.policies.curved`. A disc
 robot at any heading covers the same cells, so the validity of a pose is the
 planning raster's at its position (``validity.ompl_adapter.raster_validity_fn``,
-the (x, y) bridge's rule), and only the curves between poses differ.
+the (x, y) bridge's rule), and only the curves between poses differ. A
+rectangular robot's raster is its inscribed disc's and ``SE2Problem.pose_free``
+tests the rectangle at each state's heading (:mod:`ompl_checkreset.shape`).
 
 :func:`solve_se2` plans from a pose to a goal position (any heading, or a
 heading within a tolerance) and returns the solution sampled along its

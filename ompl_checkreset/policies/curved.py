@@ -28,6 +28,11 @@ be:
 * The alternatives to a check (wait, slow down, detour) are off: a retimed
   plan would put step positions between the curve's samples.
 
+A rectangular robot (``Scenario.robot_shape``, centred on the pose) is
+tested as its true rectangle against the map (its planner states exactly,
+every step it drives by the conservative swept test, :func:`motions_hit_static`)
+and as its circumscribed disc against the footprints (the belief's radius).
+
 Each step returns ``(x, y, heading)``; the simulation logs the heading
 (``Trace.robot_heading``).
 """
