@@ -44,8 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=2, help="scaling: jobs-1/jobs-2 pairs to run")
     args = ap.parse_args(argv)
     seeds = f"0:{args.seeds}"
-    # Every planner that does not crash; PRMstar's 0.5 s per solve keeps its episodes near 5 s.
-    working = [n for n, s in PLANNERS.items() if not s.crashes]
+    # Every geometric planner that does not crash; PRMstar's 0.5 s per solve keeps its episodes near 5 s.
+    # (The control planners plan for a diff-drive robot only: docs/planners.md.)
+    working = [n for n, s in PLANNERS.items() if not s.crashes and s.kind == "geometric"]
 
     if not args.skip_comparison:
         t = time.perf_counter()
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             for png in Path(args.out, "plots").glob("*.png"):
                 shutil.copy(png, img / f"planners-{png.name}")
 
-    fast = [n for n, s in PLANNERS.items() if not (s.crashes or s.anytime)]
+    fast = [n for n, s in PLANNERS.items() if not (s.crashes or s.anytime) and s.kind == "geometric"]
     ratios = []
     for _ in range(args.repeats):
         one = _timed_sweep(fast, seeds, 1)
