@@ -242,3 +242,8 @@ def test_a_rectangles_trace_file_and_recording(tmp_path):
     want = Rectangle(2.0, 1.0).corners(np.array([[*tr.robot[-1], tr.robot_heading[-1]]]))[0]
     assert last.shape == (5, 2)
     assert np.allclose(last[:4], want, atol=1e-4) and np.allclose(last[4], want[0], atol=1e-4)
+
+
+def test_a_control_planner_is_refused_for_a_rectangle():
+    # The control bridge tests a disc against the map: a rectangle's turns would go untested there.
+    config_error("planner", ocr.run_episode, _open_world("diff-drive", 0), "SST")
