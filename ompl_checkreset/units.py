@@ -84,7 +84,8 @@ class MapFrame:
 # The Scenario fields each conversion touches (every other field is a count, a time, an angle rate, a cost per
 # check or time, a probability, a flag or a name, the same in both units).
 LENGTHS = ("goal_tolerance", "robot_radius", "obstacle_radius", "robot_speed", "obstacle_speed", "sensor_range",
-           "spawn_clearance", "turning_radius", "optimal_length")  # speeds are lengths per time unit
+           "spawn_clearance", "turning_radius", "optimal_length",
+           "robot_length", "robot_width")  # speeds are lengths per time unit; a rectangle's sides too
 LENGTH_PAIRS = ("obstacle_radius_range", "obstacle_speed_range")
 LENGTH_LISTS = ("obstacle_radii", "obstacle_speeds")
 POINTS = ("start", "goal")

@@ -23,8 +23,9 @@ from ompl_checkreset import ConfigError, Outcome, Trace, preset, run_episode
 
 SEEDS = range(50)
 TRACE_FIELDS = [f.name for f in fields(Trace)]
-# A disc robot's trace in cells has no heading, resolution or origin.
-DISC_TRACE_FIELDS = [f for f in TRACE_FIELDS if f not in ("robot_heading", "resolution", "origin")]
+# A disc robot's trace in cells has no heading, rectangle, resolution or origin.
+DISC_TRACE_FIELDS = [f for f in TRACE_FIELDS
+                     if f not in ("robot_heading", "robot_length", "robot_width", "resolution", "origin")]
 
 
 # -- helpers ------------------------------------------------------------------
