@@ -1,4 +1,4 @@
-"""Big maps finish (issue 15, part 5): the 1024 x 1024 maze and the 4096 x 4096 open map, measured.
+"""Big maps finish: the 1024 x 1024 maze and the 4096 x 4096 open map, measured.
 
 Targets (on the 2-core machine): a generated 1024 x 1024 maze with 40 obstacles reaches its goal in under
 60 s with peak memory under 1 GB; a 4096 x 4096 open map with 800 obstacles in under 120 s and 1.5 GB.

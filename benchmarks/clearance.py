@@ -1,4 +1,4 @@
-"""The clearance objective against plain path length: checks against path length (issue 8).
+"""The clearance objective against plain path length: checks against path length.
 
 Usage: python benchmarks/clearance.py [--seeds 40] [--jobs 1] [--iterations 5000]
                                       [--plot docs/img/clearance.png] [--csv FILE]

@@ -1,4 +1,4 @@
-"""Corridors (issue 21): mazes and rooms at several widths and obstacle speeds, with and without escapes.
+"""Corridors: mazes and rooms at several widths and obstacle speeds, with and without escapes.
 
 Every configuration runs the same seeds with ``escape="off"`` (the one-step loop) and ``escape="auto"``
 (the default: escapes in these worlds with an unlimited sensor, none with line of sight) side by side,

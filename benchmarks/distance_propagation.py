@@ -1,4 +1,4 @@
-"""The distance-propagation baseline's cost: old sweep against new, converged field against Dijkstra (issue 20).
+"""The distance-propagation baseline's cost: old sweep against new, converged field against Dijkstra.
 
 Usage: python benchmarks/distance_propagation.py [--steps 40] [--repeat 5]
 

@@ -1,4 +1,4 @@
-"""The paper's extensions, each against the plain `paper` preset on the same seeds (issue 6).
+"""The paper's extensions, each against the plain `paper` preset on the same seeds.
 
 Usage: python benchmarks/extensions.py [--seeds 200] [--jobs 2] [--plot docs/img/extensions.png] [--csv FILE]
 

@@ -1,4 +1,4 @@
-"""Fleets on the paper's world: K = 1, 2, 4, 8 robots, sharing checks on and off (issue 8).
+"""Fleets on the paper's world: K = 1, 2, 4, 8 robots, sharing checks on and off.
 
 Usage: python benchmarks/fleet.py [--seeds 100] [--robots 1,2,4,8] [--jobs 2] [--sensor-range R]
        [--comm-range C] [--plot FILE] [--csv FILE]

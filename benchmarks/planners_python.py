@@ -1,4 +1,4 @@
-"""Every planner of the registry side by side on the same seeds, the Python planners' targets (issue 16).
+"""Every planner of the registry side by side on the same seeds, the Python planners' targets.
 
 Usage::
 

@@ -1,4 +1,4 @@
-"""Episode wall time before and after the redesign (issue 20): the old code and this checkout side by side.
+"""Episode wall time before and after the redesign: the old code and this checkout side by side.
 
 Usage: python benchmarks/redesign.py [--seeds 10] [--presets paper,dense] [--planner RRTConnect]
                                      [--old-commit 8ce429a] [--old-tree /tmp/ocr-old] [--import-runs 5]

@@ -1,4 +1,4 @@
-"""A car, a Reeds-Shepp car or a differential drive beside the disc robot, seed by seed, in one run (issue 19).
+"""A car, a Reeds-Shepp car or a differential drive beside the disc robot, seed by seed, in one run.
 
     python benchmarks/robots.py --preset paper --robot car --seeds 100:120 --turning-radius 5
     python benchmarks/robots.py --preset dense --robot diff-drive --planner GridSearch,SST --seeds 300:320

@@ -1,4 +1,4 @@
-"""(x, y) against space-time planning, with worst-case and risk footprints, with and without variable speed (issue 7).
+"""(x, y) against space-time planning, with worst-case and risk footprints, with and without variable speed.
 
 Usage: python benchmarks/space_time.py [--seeds 20] [--jobs 2] [--iterations 2000]
        [--scenarios default,dense] [--configs 0,1,...] [--csv rows.csv] [--plot docs/img/space-time.png]

@@ -1,4 +1,4 @@
-"""Space-time validity: the exact validator against the prepared (raster) one, side by side (issue 7).
+"""Space-time validity: the exact validator against the prepared (raster) one, side by side.
 
 Usage: python benchmarks/space_time_validity.py [--scenarios paper,dense,default-risk] [--seeds 0]
        [--iterations 5000] [--no-episodes]
