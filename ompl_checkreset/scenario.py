@@ -485,9 +485,10 @@ class Scenario:
         p = as_point(name, value)
         r = self.inner_radius  # a rectangle's start is tested at its heading too (_check_rectangle_start)
         if not (r <= p[0] <= self.width - r and r <= p[1] <= self.height - r):
+            what = f"radius {r:g}" if self.robot_length is None else f"its inscribed disc, radius {r:g}"
             raise ConfigError(
                 name,
-                f"must keep the robot (radius {r:g}) inside x in [{r:g}, {self.width - r:g}], "
+                f"must keep the robot ({what}) inside x in [{r:g}, {self.width - r:g}], "
                 f"y in [{r:g}, {self.height - r:g}], got ({p[0]:g}, {p[1]:g})",
             )
         if discs_hit_static([p], r, self.blocked)[0]:
