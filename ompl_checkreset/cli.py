@@ -406,12 +406,15 @@ def _emit(summary: dict, as_json: bool, human) -> None:
         human(summary)
 
 
-def _planner_config(args: argparse.Namespace, name: str):
-    """The bridge's config for planner ``name`` from --objective and its knobs."""
+def _planner_config(args: argparse.Namespace, name: str, robot_model: str = "disc"):
+    """The bridge's config for planner ``name`` from --objective and its knobs (and, for a car, the
+    motion-checking step its curves are checked at: ``episode.resolution_for``)."""
+    from ompl_checkreset.episode import resolution_for
     from ompl_checkreset.planning import PlannerConfig
 
     knobs = {"objective": args.objective, "clearance_weight": args.clearance_weight,
-             "clearance_scale": args.clearance_scale}
+             "clearance_scale": args.clearance_scale,
+             "resolution": resolution_for(robot_model)}
     return PlannerConfig(planner=name, **{k: v for k, v in knobs.items() if v is not None})
 
 
@@ -433,7 +436,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 raise ConfigError(flag, "is a fleet option: give --robots K (or a scenario with [[robots]])")
     _refuse_unused_planner(args)
     pconf = _planner_config(args, _default_planner(args.planning, sc.robot_model) if args.planner is None
-                            else args.planner)
+                            else args.planner, sc.robot_model)
     cconf = _policy_config(args)
     if fleet:
         return _cmd_fleet(args, sc, pconf, cconf)
@@ -530,7 +533,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     quiet_stdout = _native_stdout_to_stderr() if args.verbose else contextlib.nullcontext()
     # The world's stream does not depend on planning: every planner meets the same obstacle motion.
     with quiet_stdout, _recording(args.rrd, f"compare-{sc.name}-{sc.seed}", names, progress=args.progress) as rec:
-        results = [run_episode(sc, _planner_config(args, n), args.policy, policy_config=cconf,
+        results = [run_episode(sc, _planner_config(args, n, sc.robot_model), args.policy, policy_config=cconf,
                                recording=rec, recording_prefix=n, observers=_progress_bar(args, n))
                    for n in names]
         args.progress.finished = True

@@ -34,6 +34,18 @@ __all__ = ["EpisodeResult", "Outcome", "check_reachable", "episode_result", "mak
            "run_episode", "seen_steps"]
 
 
+# A car's curves are checked by OMPL state by state through the Python validity callback (most of a
+# solve's time): checked every half cell, with the planning margin widened to a quarter cell to match (so
+# still sound), a solve costs about half; paths and checks were the same on unseen seeds (docs/robots.md).
+CURVE_MODELS = ("car", "reeds-shepp")
+CURVE_RESOLUTION = 0.5
+
+
+def resolution_for(robot_model: str) -> float:
+    """The motion-checking step, cells, a robot model plans with unless its ``PlannerConfig`` says."""
+    return CURVE_RESOLUTION if robot_model in CURVE_MODELS else PlannerConfig.resolution
+
+
 def planner_config(planner: str | PlannerConfig | None, refuse_known_crashes: bool = True,
                    planning: str = "xy", robot_model: str = "disc") -> PlannerConfig:
     """The bridge's config for a registry name, a config, or ``None`` (the default planner of ``planning``);
@@ -41,7 +53,8 @@ def planner_config(planner: str | PlannerConfig | None, refuse_known_crashes: bo
     benchmark's isolated workers record the crash)."""
     if planner is None:
         planner = default_planner(planning, robot_model)
-    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(planner=planner)
+    pconf = planner if isinstance(planner, PlannerConfig) else PlannerConfig(
+        planner=planner, resolution=resolution_for(robot_model))
     check_planner_kind(pconf.planner, robot_model)
     if planner_spec(pconf.planner).crashes and refuse_known_crashes:
         raise ConfigError("planner", f"{pconf.planner} is known to crash the process in ompl 2.0.1; "
