@@ -436,10 +436,16 @@ class Scenario:
     def heading_reached(self, heading: float | None) -> bool:
         """Whether ``heading`` (radians) is within ``goal_heading_tolerance`` of ``goal_heading``; always
         true without a goal heading."""
+        from ompl_checkreset.kinematics import wrap
+
         if self.goal_heading is None or heading is None:
             return True
-        d = (heading - self.goal_heading + math.pi) % (2 * math.pi) - math.pi
-        return abs(d) <= self.goal_heading_tolerance + 1e-9
+        return abs(float(wrap(heading - self.goal_heading))) <= self.goal_heading_tolerance + 1e-9
+
+    def at_goal(self, position, heading: float | None = None) -> bool:
+        """The goal test: ``position`` within ``goal_tolerance`` of the goal and ``heading`` (``None``: a disc
+        robot's) within the goal heading's tolerance (:meth:`heading_reached`)."""
+        return math.dist(position, self.goal) <= self.goal_tolerance and self.heading_reached(heading)
 
     @property
     def motion_model(self):

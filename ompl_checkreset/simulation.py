@@ -212,7 +212,7 @@ class Simulation:
                     raise ConfigError("policy", f"policy {pol.name} cannot run in a fleet (it has no "
                                       f"{', '.join(missing)}); use check-and-reset")
             start = np.asarray(rsc.start, dtype=float)
-            done = math.dist(rsc.start, rsc.goal) <= rsc.goal_tolerance and rsc.heading_reached(rsc.start_heading)
+            done = rsc.at_goal(rsc.start, rsc.start_heading)
             r = _Robot(i, rsc, pol, sensor, start, done, [start.copy()], [self.world.positions.copy()])
             if rsc.robot_model != "disc":
                 r.headings = [float(rsc.start_heading)]
@@ -282,8 +282,7 @@ class Simulation:
                 if r.headings is not None:
                     r.headings.append(nxt_heading[a])
                 r.obstacles.append(obstacles)
-                if math.dist(r.position, r.scenario.goal) <= r.scenario.goal_tolerance and \
-                        r.scenario.heading_reached(r.headings[-1] if r.headings is not None else None):
+                if r.scenario.at_goal(r.position, r.headings[-1] if r.headings is not None else None):
                     r.done = True
                     r.announced = hold(r.position, t + dt)
             if self.fleet:  # every robot at every instant, parked ones holding (a lone robot's log is that)
