@@ -138,19 +138,16 @@ class CurvedReplanner(XYReplanner):
     def _solve(self, t: float, robot: NDArray, blocked: NDArray[np.bool_], goal: NDArray, tolerance: float,
                effort: int, heading: float | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         sc = self.scenario
-        r, static = self.radius, sc.blocked
         problem = SE2Problem(blocked, self.cells_per_unit, self.lower, self.upper,
                              (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
                              tolerance, goal_heading=heading, heading_tolerance=sc.goal_heading_tolerance,
-                             exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0],
+                             exact_free=self._exact_free(),
                              pose_free=None if self._shape is None else self._shape.free)
         budget = self.planner.max_iterations * 4 ** min(effort, 3)
         step = sc.robot_speed * sc.dt
         res = solve_se2(problem, self.model, dataclasses.replace(self.planner, max_iterations=budget),
                         _seed(self._rng), ds=step)
-        self._stats.planning_times_s.append(res.planning_time_s)
-        self._stats.planning_steps.append(round(t / sc.dt))
-        if res.status is not PlanStatus.EXACT:
+        if not self._exact(t, res):
             return None
         poses = res.poses
         # Repeated positions (a cusp sampled twice) would be steps of no motion: keep the later pose.
@@ -160,10 +157,24 @@ class CurvedReplanner(XYReplanner):
         poses = poses[keep]
         if len(poses) < 2:
             return None
-        if motions_hit_static(sc, poses[:-1], poses[1:]).any():  # the chords the robot drives
+        return self._driven(t, poses)
+
+    def _exact_free(self):
+        """The exact disc-against-map test the bridges use near the start (``SE2Problem.exact_free``)."""
+        r, static = self.radius, self.scenario.blocked
+        return lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0]
+
+    def _exact(self, t: float, res) -> bool:
+        """Log the solve's time and step; whether it found an exact solution."""
+        self._stats.planning_times_s.append(res.planning_time_s)
+        self._stats.planning_steps.append(round(t / self.scenario.dt))
+        return res.status is PlanStatus.EXACT
+
+    def _driven(self, t: float, poses: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+        """``(poses, times)``, one pose per step from ``t``, unless a chord the robot drives meets the map."""
+        if motions_hit_static(self.scenario, poses[:-1], poses[1:]).any():
             return None
-        times = t + sc.dt * np.arange(len(poses), dtype=float)  # one chord (at most a step long) per step
-        return poses, times
+        return poses, t + self.scenario.dt * np.arange(len(poses), dtype=float)
 
 
 class ControlReplanner(CurvedReplanner):
@@ -191,24 +202,15 @@ class ControlReplanner(CurvedReplanner):
         from ompl_checkreset.planning_control import ControlProblem, solve_control
 
         sc = self.scenario
-        r, static = sc.robot_radius, sc.blocked
         problem = ControlProblem(blocked, self.cells_per_unit, self.lower, self.upper,
                                  (float(robot[0]), float(robot[1]), self.heading), (float(goal[0]), float(goal[1])),
                                  v_max=sc.robot_speed, max_turn_rate=sc.max_turn_rate, dt=sc.dt,
                                  goal_tolerance=tolerance, goal_heading=heading,
-                                 heading_tolerance=sc.goal_heading_tolerance,
-                                 exact_free=lambda x, y: not discs_hit_static(np.array([[x, y]]), r, static)[0])
+                                 heading_tolerance=sc.goal_heading_tolerance, exact_free=self._exact_free())
         budget = self.planner.max_iterations * 2 ** min(effort, 2)
         res = solve_control(problem, dataclasses.replace(self.planner, max_iterations=budget), _seed(self._rng))
-        self._stats.planning_times_s.append(res.planning_time_s)
-        self._stats.planning_steps.append(round(t / sc.dt))
-        if res.status is not PlanStatus.EXACT:
-            return None
-        poses = res.poses
-        if segments_hit_static(poses[:-1, :2], poses[1:, :2], r, static).any():  # the chords the robot drives
-            return None
-        times = t + sc.dt * np.arange(len(poses), dtype=float)  # one constant control per step
-        return poses, times
+        # One constant control per step: the knots are the poses at successive steps.
+        return self._driven(t, res.poses) if self._exact(t, res) else None
 
 
 class DiffDriveReplanner(XYReplanner):
