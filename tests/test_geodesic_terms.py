@@ -117,5 +117,13 @@ def test_terms_equal_the_dense_rasters(seed, n, events, violate):
         r0, c0 = int(rng.integers(0, rows - 1)), int(rng.integers(0, cols - 1))
         r1, c1 = int(rng.integers(r0 + 1, rows + 1)), int(rng.integers(c0 + 1, cols + 1))
         t_end = t + float(rng.uniform(0, 30))
-        assert np.array_equal(lazy.window(r0, r1, c0, c1, t_end), dense.window(r0, r1, c0, c1, t_end))
-    assert np.array_equal(lazy.window(0, rows, 0, cols, t + 50), dense.window(0, rows, 0, cols, t + 50))
+        _assert_same_until(lazy.window(r0, r1, c0, c1, t_end), dense.window(r0, r1, c0, c1, t_end), t_end)
+    _assert_same_until(lazy.window(0, rows, 0, cols, t + 50), dense.window(0, rows, 0, cols, t + 50), t + 50)
+
+
+def _assert_same_until(got: np.ndarray, want: np.ndarray, t_end: float) -> None:
+    """Bit for bit where the bound is at most ``t_end`` (what a query up to ``t_end`` reads); above it,
+    ``window`` may give ``inf`` for an obstacle too far to matter."""
+    early = want <= t_end
+    assert np.array_equal(got[early], want[early])
+    assert (got[~early] > t_end).all()

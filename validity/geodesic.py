@@ -211,12 +211,30 @@ class ObstacleArrival:
                 self._raise_by_walls(out[j], i, r0, r1, c0, c1)
         return out
 
+    def _box_bound(self, ids: NDArray, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
+        """(len(ids),) a lower bound of each obstacle's bound over the box of sub-cells ``[r0:r1, c0:c1]``:
+        its sightings' Euclidean terms at the box's nearest point (walls only raise a bound)."""
+        out = np.full(len(ids), -np.inf)
+        h = self.h
+        x0, x1, y0, y1 = c0 * h, c1 * h, r0 * h, r1 * h
+        for j, i in enumerate(ids):
+            for x, y, t in self._sightings[i]:
+                d = math.hypot(max(0.0, x0 - x, x - x1), max(0.0, y0 - y, y - y1))
+                out[j] = max(out[j], t + (d - self.base_radius[i]) / self.speeds[i])
+        return out
+
     def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
         """Min over the seen obstacles of their bounds on sub-cells ``[r0:r1, c0:c1]``, tight enough for
-        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen)."""
+        queries up to time ``t_end``: exact where the minimum is at most ``t_end``; above it, the value or
+        ``inf`` (``inf`` where no obstacle was ever seen)."""
         out = np.full((r1 - r0, c1 - c0), np.inf)
         seen = np.flatnonzero(np.isfinite(self.seen_at))
         if not len(seen) or r1 <= r0 or c1 <= c0:
+            return out
+        # An obstacle whose bound on the whole box is later than t_end cannot change an answer: skip it
+        # (in a crowd most obstacles are far from a query's window).
+        seen = seen[self._box_bound(seen, r0, r1, c0, c1) <= t_end + 1e-6]
+        if not len(seen):
             return out
         parts = self._parts(seen, r0, r1, c0, c1)
         early = parts.reshape(len(seen), -1).min(axis=1) < t_end
