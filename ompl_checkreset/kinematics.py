@@ -7,6 +7,8 @@ What the robot models of issue 19 share (the loop: :mod:`ompl_checkreset.policie
   ``reeds-shepp`` (forward and reverse, the same radius) and ``diff-drive``
   (a unicycle: linear speed in ``[0, v_max]``, angular speed bounded; it may
   turn in place).
+* :func:`arc_end`, :func:`arc_ends`: where an arc of constant curvature
+  takes a pose (the fallback's and the escapes' moves).
 * :func:`sample_curve`: an OMPL Dubins or Reeds-Shepp curve between two poses
   as poses at arc-length spacing at most ``ds``.
 * :func:`swept_margin`: how much a disc test at those samples must be
@@ -81,6 +83,24 @@ class RobotModel:
         if self.kind == "reeds-shepp":
             return ob.ReedsSheppStateSpace(float(self.turning_radius))
         raise ConfigError("robot", f"{self.kind} has no curve state space (only {', '.join(CURVED)})")
+
+
+def arc_end(x: float, y: float, h: float, length: float, curvature: float) -> tuple[float, float, float]:
+    """The pose after ``length`` (negative: in reverse) along an arc of ``curvature`` from ``(x, y, h)``."""
+    if abs(curvature) < 1e-12:
+        return x + length * math.cos(h), y + length * math.sin(h), h
+    h1 = h + curvature * length
+    return (x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1)
+
+
+def arc_ends(poses: NDArray, length: float, curvature: float) -> NDArray[np.float64]:
+    """(M, 3) :func:`arc_end` of each pose of ``poses`` (M, 3), the same arc for all (headings unwrapped)."""
+    p = np.asarray(poses, dtype=float)
+    x, y, h = p[:, 0], p[:, 1], p[:, 2]
+    if abs(curvature) < 1e-12:
+        return np.column_stack([x + length * np.cos(h), y + length * np.sin(h), h])
+    h1 = h + curvature * length
+    return np.column_stack([x + (np.sin(h1) - np.sin(h)) / curvature, y - (np.cos(h1) - np.cos(h)) / curvature, h1])
 
 
 def sample_curve(space, a: tuple[float, float, float], b: tuple[float, float, float], ds: float

@@ -19,6 +19,8 @@ not one).
   at most ``|dp| + rho |dtheta|``), and the rectangle padded by ``delta / 2``
   is tested at every cut. Every point of the swept area lies within
   ``delta / 2`` of the rectangle at some cut, so inside the padded one.
+* :func:`motions_hit_static`: the robot, disc or rectangle, over motions
+  against the map (the disc's exact segment test, or the swept test above).
 * :func:`point_rect_distance`: exact distance from points to the rectangle
   (0 inside), for the audit (an obstacle disc of radius ``r`` touches it
   with positive depth when the distance is below ``r``).
@@ -33,11 +35,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ompl_checkreset.geometry import segments_hit_static
 from ompl_checkreset.kinematics import wrap
+
+if TYPE_CHECKING:
+    from ompl_checkreset.scenario import Scenario
 
 _TOL = 1e-9  # cells: overlaps shallower than this are touching
 SWEEP_DELTA = 0.05  # cells: how far a point of the rectangle moves between two cuts of a swept test
@@ -184,3 +191,15 @@ class StaticShapeTest:
         if 0 <= c < w and 0 <= r < h and self._far[r, c]:
             return True
         return not bool(rects_hit_static(self.rect, np.array([[x, y, heading]]), self.blocked)[0])
+
+
+def motions_hit_static(scenario: Scenario, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
+    """(M,) whether the robot meets the map over each motion ``p0[i] -> p1[i]`` (poses (M, 3); the
+    simulation's motion: position linear, heading linear along the shorter turn): the disc's exact
+    segment test, or the rectangle's conservative swept test (``rect_motions_hit_static``)."""
+    sc = scenario
+    p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+    if sc.robot_shape is None:
+        return segments_hit_static(np.ascontiguousarray(p0[:, :2]), np.ascontiguousarray(p1[:, :2]),
+                                   sc.robot_radius, sc.blocked)
+    return rect_motions_hit_static(sc.robot_shape, p0, p1, sc.blocked)

@@ -17,9 +17,8 @@ from hypothesis import strategies as st
 from independent_audit import audit_trace
 
 import ompl_checkreset as ocr
-from ompl_checkreset.kinematics import RobotModel, violations
+from ompl_checkreset.kinematics import RobotModel, arc_end, violations
 from ompl_checkreset.policies import CheckResetConfig
-from ompl_checkreset.policies.curved import arc_end
 from ompl_checkreset.trace import Trace
 
 

@@ -19,7 +19,7 @@ import ompl_checkreset as ocr
 from ompl_checkreset import maps, simulation
 from ompl_checkreset.episode import planner_config
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escapes_on
+from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escape_horizon, escapes_on
 from ompl_checkreset.policies.escape import Escapes, robot_free, touched
 from ompl_checkreset.world import World
 from validity.geodesic import ObstacleArrival
@@ -91,7 +91,8 @@ def test_escape_config_is_validated_and_auto_means_walls_and_room():
     assert not escapes_on(auto, ocr.preset("default")) and not escapes_on(auto, ocr.preset("dense"))
     assert not escapes_on(auto, ocr.preset("maze", footprint="risk"))
     assert not escapes_on(auto, ocr.preset("maze", sensor_range=30.0))
-    assert not escapes_on(CheckResetConfig(escape="on"), ocr.preset("maze", robot_model="car"))
+    # A car's escapes are its own moves (policies/pose_escape.py).
+    assert escapes_on(CheckResetConfig(escape="on"), ocr.preset("maze", robot_model="car"))
 
 
 # -- a corridor entered from both ends ---------------------------------------------------------------------
@@ -159,7 +160,7 @@ def test_no_cornered_step_when_the_start_holds_a_full_escape(map_seed, seed, cor
     pol = CheckAndReset(sc, planner_config("RRTConnect"), cfg, np.random.default_rng(0))
     sim = simulation.Simulation(sc, lambda i, s, rng: pol)
     sim.reset()
-    esc = Escapes(sc, cfg.cells_per_unit, cfg.escape_horizon)
+    esc = Escapes(sc, cfg.cells_per_unit, escape_horizon(cfg, sc))
     if not esc.depths(pol.belief, np.array([start]), 0.0)[0]:
         return  # no refuge at the start: the property says nothing
     r = ocr.run_episode(sc, planner="RRTConnect", policy_config=cfg)

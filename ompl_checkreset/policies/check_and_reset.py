@@ -124,7 +124,8 @@ class CheckResetConfig:
             check, judged around walls (docs/concepts.md, "Escapes"); when
             the stale belief denies one it checks, and its fallback prefers
             steps that keep the deepest escape.
-        escape_horizon: the depth of a full escape, steps.
+        escape_horizon: the depth of a full escape, steps; ``None`` (the
+            default): the robot's own, :func:`default_escape_horizon`.
     """
 
     horizon: float = 0.0
@@ -141,7 +142,7 @@ class CheckResetConfig:
     min_check_interval: float = 5.0
     max_yield_wait: int = 8
     escape: str = "auto"
-    escape_horizon: int = 12
+    escape_horizon: int | None = None
 
     def __post_init__(self) -> None:
         from ompl_checkreset.errors import ConfigError
@@ -156,10 +157,11 @@ class CheckResetConfig:
             raise ConfigError("max_yield_wait", f"must be >= 0 steps, got {self.max_yield_wait}")
         if self.escape not in ESCAPE_MODES:
             raise ConfigError("escape", f"must be one of {', '.join(ESCAPE_MODES)}, got {self.escape!r}")
-        if isinstance(self.escape_horizon, bool) or not isinstance(self.escape_horizon, int) or \
-                not 1 <= self.escape_horizon <= MAX_ESCAPE_HORIZON:
+        h = self.escape_horizon
+        if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= MAX_ESCAPE_HORIZON):
             raise ConfigError("escape_horizon",
-                              f"must be an integer in [1, {MAX_ESCAPE_HORIZON}] steps, got {self.escape_horizon!r}")
+                              f"must be an integer in [1, {MAX_ESCAPE_HORIZON}] steps or None (the robot's own), "
+                              f"got {h!r}")
         if self.max_retry_steps < 1:
             raise ConfigError("max_retry_steps", f"must be >= 1, got {self.max_retry_steps}")
         if self.planning not in PLANNING_MODES:
@@ -173,6 +175,31 @@ class CheckResetConfig:
             raise ConfigError("space_time_horizon", f"must be a finite number > 0, got {self.space_time_horizon}")
 
 
+DISC_ESCAPE_HORIZON = 12  # steps: a disc robot's full escape (docs/concepts.md, "Escapes")
+
+
+def default_escape_horizon(scenario: Scenario) -> int:
+    """The depth of a full escape for ``scenario``'s robot, steps: 12 for a disc; for a robot that cannot
+    move sideways, the steps it needs to turn a quarter turn (in place at its turn-rate bound, or on an
+    arc of its turning radius at full speed), at least 2. Turning aside from an obstacle that comes at it
+    head on is what such a robot needs time for. Measured on ``dense`` (docs/concepts.md, "Escapes for
+    robots that cannot move sideways"): shallower left it cornered more often; deeper too, as a full
+    escape is rarely held in a crowd and the robot keeps to where the deepest short one is."""
+    sc = scenario
+    if sc.robot_model == "disc":
+        return DISC_ESCAPE_HORIZON
+    if sc.robot_model == "diff-drive":
+        quarter = (math.pi / 2) / (sc.max_turn_rate * sc.dt)
+    else:
+        quarter = (math.pi / 2) * sc.turning_radius / (sc.robot_speed * sc.dt)
+    return int(min(MAX_ESCAPE_HORIZON, max(2, math.ceil(quarter - 1e-9))))
+
+
+def escape_horizon(config: CheckResetConfig, scenario: Scenario) -> int:
+    """``config.escape_horizon``, or the robot's own when it is ``None``."""
+    return default_escape_horizon(scenario) if config.escape_horizon is None else config.escape_horizon
+
+
 def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
     """Whether the loop tests escapes: never for a car-like robot; ``"auto"``: in worlds with walls,
     worst-case footprints, an unlimited sensor and at least ``ESCAPE_AREA_PER_OBSTACLE`` free cells per
@@ -180,10 +207,13 @@ def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
     bounds; in a crowd, or with never-seen obstacles possibly behind every hidden cell, a full escape is
     rarely there to hold and the test would turn most steps into flight (docs/concepts.md, "Escapes")."""
     sc = scenario
-    if sc.robot_model != "disc":
-        return False  # an escape's moves go in any direction: a disc robot's (a car cannot follow them)
     if config.escape != "auto":
         return config.escape == "on"
+    if sc.robot_model == "diff-drive":
+        # In open space too: a robot that must turn to face away can be cornered anywhere.
+        return sc.footprint != "risk" and not math.isfinite(sc.sensor_range)
+    if sc.robot_model != "disc":
+        return False
     if not sc.blocked.any() or sc.footprint == "risk" or math.isfinite(sc.sensor_range):
         return False
     return float((~sc.blocked).sum()) >= ESCAPE_AREA_PER_OBSTACLE * max(1, sc.obstacle_count)
@@ -245,7 +275,8 @@ class CheckAndReset:
         self.alternatives = CheckAlternatives(sc.dt, sc.robot_speed, sc.goal, check_cost,
                                               variable_speed=config.variable_speed, detour=detour)
         self.warning: KalmanWarning | None = None  # built at the survey (it needs the obstacle count)
-        self.escapes = Escapes(sc, config.cells_per_unit, config.escape_horizon) if escapes_on(config, sc) else None
+        self.escapes = Escapes(sc, config.cells_per_unit, escape_horizon(config, sc)) \
+            if escapes_on(config, sc) else None
         self.check_every_step = check_every_step
         self._goal = np.asarray(sc.goal, dtype=float)
         self._plan: Plan | None = None

@@ -27,6 +27,11 @@ be:
   is always allowed (the model stops instantly, as the disc robot does).
 * The alternatives to a check (wait, slow down, detour) are off: a retimed
   plan would put step positions between the curve's samples.
+* Escapes (:mod:`.pose_escape`; on by default for the differential drive):
+  the plan's step is taken only if its end pose holds a full escape of the
+  model's own moves, or the plan then those; the fallback keeps the
+  candidates with the deepest escape, the followed plan's next step among
+  them, and among equally good ones turns toward the goal.
 
 A rectangular robot (``Scenario.robot_shape``, centred on the pose) is
 tested as its true rectangle against the map (its planner states exactly,
@@ -47,16 +52,19 @@ from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import discs_hit_static, segments_hit_static
-from ompl_checkreset.kinematics import wrap
+from ompl_checkreset.kinematics import arc_end, wrap
+from ompl_checkreset.path import position_at
 from ompl_checkreset.planning import PlannerConfig, PlanStatus, planner_spec
 from ompl_checkreset.planning_se2 import SE2Problem, check_se2_planner, solve_se2
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.policies.belief import Belief
-from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig
+from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escape_horizon, escapes_on
+from ompl_checkreset.policies.fallback import EscapeReport
 from ompl_checkreset.policies.plans import Marker, Plan
+from ompl_checkreset.policies.pose_escape import PoseEscapes
 from ompl_checkreset.policies.replanning import XYReplanner, _seed
 from ompl_checkreset.scenario import Scenario
-from ompl_checkreset.shape import StaticShapeTest, rect_motions_hit_static
+from ompl_checkreset.shape import StaticShapeTest, motions_hit_static
 
 LOCAL_REACH = 4.0  # turning radii along the grid path: where a local plan's waypoint lies
 LOCAL_TOLERANCE = 1.0  # cells: how near the waypoint a local plan ends
@@ -311,10 +319,13 @@ class CurvedCheckAndReset(CheckAndReset):
         replanner = kind(scenario, planner, rng, stats, cells_per_unit=config.cells_per_unit)
         super().__init__(scenario, planner, config, rng, replanner=replanner)
         self.stats = stats  # the replanner's counters are the policy's
+        self.escapes = PoseEscapes(scenario, config.cells_per_unit, escape_horizon(config, scenario)) \
+            if escapes_on(config, scenario) else None
         self.model = scenario.motion_model
         self.heading = float(scenario.start_heading)
         self._profile: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
         self._fallback_heading = self.heading
+        self._followed: tuple[Plan, tuple[NDArray, NDArray] | None] | None = None  # see _escape_held
 
     def act(self, t: float, robot_xy: NDArray, sensor) -> NDArray:
         """``(x, y, heading)`` at ``t + dt``."""
@@ -339,27 +350,73 @@ class CurvedCheckAndReset(CheckAndReset):
     def _avoid_check(self, t: float, robot: NDArray) -> bool:
         return False  # no retimed plans (module docstring)
 
+    def _escape_held(self, t: float) -> bool:
+        """Whether the pose at the end of the plan's next step holds a full escape: the plan itself, free of
+        conflicts for the horizon after the step, or one of the model's primitives (:mod:`.pose_escape`)."""
+        if self.escapes is None:
+            return True
+        horizon = self.escapes.horizon
+        if self._plan_depth(t, self._plan, self._profile, self._conflict_time, horizon) >= horizon:
+            # The next fallback may need the rest of this plan as its escape.
+            self._followed = (self._plan, self._profile)
+            return True
+        self.stats.count("no-escape")
+        return False
+
+    def _plan_depth(self, t: float, plan: Plan, profile, conflict: float, cap: int) -> int:
+        """The deepest escape, up to ``cap``, from the end of ``plan``'s step over ``[t, t + dt]`` that follows
+        the plan for a while, then a primitive (``PoseEscapes.along_plan``); ``conflict``: the plan's first
+        conflict with the belief (-1: the step itself is not free of conflicts)."""
+        dt = self.scenario.dt
+        t1 = t + dt
+        if not conflict > t1 + 1e-9:
+            return -1
+        free = int(min(cap, math.ceil((conflict - t1) / dt - 1e-9) - 1))
+        times = t1 + dt * np.arange(min(free, cap - 1) + 1)
+        poses = np.array([self._plan_pose(plan, profile, u) for u in times])
+        return self.escapes.along_plan(self.belief, poses, t1, free, cap)
+
+    def _plan_pose(self, plan: Plan, profile, t: float) -> NDArray[np.float64]:
+        """The pose ``(x, y, heading)`` on ``plan`` at ``t`` (held at its end)."""
+        end = position_at(plan.knots, plan.times, t)
+        heading = self.heading if profile is None else float(np.interp(t, *profile))
+        return np.array([end[0], end[1], heading])
+
     def _fallback(self, t: float, robot: NDArray) -> NDArray:
-        end, heading, safe = curved_fallback_step(t, robot, self.heading, self.belief, self.scenario, self._goal)
+        # The plan whose step the robot took last, if it held the escape then: its next step is a candidate,
+        # as deep as the plan is free of conflicts now (docs/concepts.md, "Escapes").
+        extra = None
+        followed, self._followed = self._followed, None
+        if self.escapes is not None and followed is not None:
+            plan, profile = followed
+            t1 = t + self.scenario.dt
+            conflict = self.belief.conflict_of(*plan.remaining(t, robot), partial=False)
+            depth = self._plan_depth(t, plan, profile, conflict, 2 * self.escapes.horizon)
+            if depth >= 0:
+                extra = (self._plan_pose(plan, profile, t1), depth)
+        end, heading, safe, escape, took_extra = curved_fallback_step(
+            t, robot, self.heading, self.belief, self.scenario, self._goal, self.escapes, extra)
+        if took_extra:
+            self._followed = followed  # still on that plan: it stays the escape
         self._fallback_heading = heading
+        if escape is not None and escape.depth < escape.horizon:
+            self.stats.count("short-escape")
         if not safe:
             self.stats.unsafe_steps += 1
         return end
 
 
-def arc_end(x: float, y: float, h: float, length: float, curvature: float) -> tuple[float, float, float]:
-    """The pose after ``length`` (negative: in reverse) along an arc of ``curvature`` from ``(x, y, h)``."""
-    if abs(curvature) < 1e-12:
-        return x + length * math.cos(h), y + length * math.sin(h), h
-    h1 = h + curvature * length
-    return (x + (math.sin(h1) - math.sin(h)) / curvature, y - (math.cos(h1) - math.cos(h)) / curvature, h1)
-
-
 def curved_fallback_step(t: float, robot: NDArray, heading: float, belief: Belief, scenario: Scenario,
-                         goal: NDArray) -> tuple[NDArray[np.float64], float, bool]:
-    """``(end, heading, safe)``: stand still, or one step (or half a step) along the tightest turn either
-    way or straight, forward (and backward for Reeds-Shepp); as ``fallback.fallback_step`` the safe
-    candidate nearest the goal, else the valid one farthest from every footprint."""
+                         goal: NDArray, escapes: PoseEscapes | None = None,
+                         extra: tuple[NDArray, int] | None = None
+                         ) -> tuple[NDArray[np.float64], float, bool, EscapeReport | None, bool]:
+    """``(end, heading, safe, escape, took_extra)``: stand still, or one step (or half a step) along the
+    tightest turn either way or straight, forward (and backward for Reeds-Shepp); as
+    ``fallback.fallback_step`` the safe candidate nearest the goal (with escapes, among those holding the
+    deepest escape, or any full one when some hold twice the horizon), else the valid one farthest from
+    every footprint. ``extra``: one more candidate, ``(pose at t + dt, the escape depth it holds at least)``,
+    a step of a plan (valid against the map, and safe when its depth is at least 0); ``took_extra``
+    says whether it was chosen."""
     sc = scenario
     step = sc.robot_speed * sc.dt
     x, y = float(robot[0]), float(robot[1])
@@ -386,26 +443,45 @@ def curved_fallback_step(t: float, robot: NDArray, heading: float, belief: Belie
         ok = ~motions_hit_static(sc, np.array([poses[0]] * len(poses)), np.array(poses))
         ok[0] = True  # standing still is always a motion it may make
     safe = ok & belief.segments_clear(here, cand, t, t + sc.dt)
+    if escapes is not None and (ok & ~safe).any():
+        # The arrival bounds around walls prove some motions the Euclidean footprints do not.
+        more = np.flatnonzero(ok & ~safe)
+        safe[more] = escapes.segments_clear(belief, here[more], cand[more], t, t + sc.dt)
     if belief.unseen is not None:
         safe[safe] = belief.standable(cand[safe])
+    if extra is not None:
+        poses.append(tuple(float(v) for v in extra[0]))
+        cand = np.vstack([cand, extra[0][None, :2]])
+        ok, safe = np.append(ok, True), np.append(safe, extra[1] >= 0)
     if safe.any():
         idx = np.flatnonzero(safe)
-        best = int(idx[np.argmin(np.hypot(*(cand[idx] - goal).T), axis=0)])
-        return cand[best].copy(), float(wrap(poses[best][2])), True
+        report = None
+        if escapes is not None:
+            # As fallback.fallback_step: any full escape if some candidate has room to spare, else the deepest.
+            horizon = escapes.horizon
+            depth = escapes.depth_of(belief, np.array(poses)[idx], t + sc.dt, 2 * horizon)
+            if extra is not None and idx[-1] == len(cand) - 1:
+                depth[-1] = max(depth[-1], extra[1])
+            best_depth = int(depth.max())
+            idx = idx[depth >= (horizon if best_depth == 2 * horizon else best_depth)]
+            report = EscapeReport(best_depth, horizon)
+        best = _nearest_goal(idx, cand, poses, goal, sc.robot_model == "reeds-shepp")
+        # Wrapped: OMPL's curve spaces hold a heading in [-pi, pi] and refuse a start outside it.
+        return cand[best].copy(), float(wrap(poses[best][2])), True, report, extra is not None and \
+            best == len(cand) - 1
     idx = np.flatnonzero(ok)
     clear = belief.clearance(cand[idx], t + sc.dt)
     best = int(idx[np.argmax(clear)])
-    # Wrapped: OMPL's curve spaces hold a heading in [-pi, pi] and refuse a start outside it.
-    return cand[best].copy(), float(wrap(poses[best][2])), False
+    return cand[best].copy(), float(wrap(poses[best][2])), False, None, extra is not None and best == len(cand) - 1
 
 
-def motions_hit_static(scenario: Scenario, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
-    """(M,) whether the robot meets the map over each motion ``p0[i] -> p1[i]`` (poses (M, 3); the
-    simulation's motion: position linear, heading linear along the shorter turn): the disc's exact
-    segment test, or the rectangle's conservative swept test (``shape.rect_motions_hit_static``)."""
-    sc = scenario
-    p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
-    if sc.robot_shape is None:
-        return segments_hit_static(np.ascontiguousarray(p0[:, :2]), np.ascontiguousarray(p1[:, :2]),
-                                   sc.robot_radius, sc.blocked)
-    return rect_motions_hit_static(sc.robot_shape, p0, p1, sc.blocked)
+def _nearest_goal(idx: NDArray, cand: NDArray, poses: list, goal: NDArray, reverses: bool) -> int:
+    """The candidate of ``idx`` nearest the goal; among equally near ones (standing and turning in place),
+    the one facing the goal best (either way for a robot that reverses): a robot that stands facing a
+    wall must turn to get anywhere."""
+    dist = np.round(np.hypot(*(cand[idx] - goal).T), 9)
+    to_goal = np.arctan2(goal[1] - cand[idx, 1], goal[0] - cand[idx, 0])
+    off = np.abs(wrap(to_goal - np.array([poses[i][2] for i in idx])))
+    if reverses:
+        off = np.minimum(off, math.pi - off)
+    return int(idx[np.lexsort((off, dist))[0]])

@@ -122,7 +122,7 @@ class Escapes:
             return
         sc = self.scenario
         if self.arrivals is None:
-            self.arrivals = ObstacleArrival(sc.blocked, self.k, belief.speeds, belief.radii + sc.robot_radius)
+            self.arrivals = ObstacleArrival(sc.blocked, self.k, belief.speeds, belief.radii + sc.bounding_radius)
         ids = belief.seen_ids
         first = ids[~np.isfinite(self.arrivals.seen_at[ids])]
         if len(first) and self._unseen is not None:
