@@ -343,6 +343,19 @@ class CurvedCheckAndReset(CheckAndReset):
             self.heading = float(wrap(float(np.interp(t + self.scenario.dt, ht, hh))))
         return np.array([nxt[0], nxt[1], self.heading])
 
+    def _replan(self, t: float, robot: NDArray) -> None:
+        # A curve planner's plans are random curves: replanned after every check, a car that checked
+        # for its escape near the goal took a new approach loop each time and circled the goal. With
+        # escapes, a plan still clear of every footprint and holding its escape after a check is kept.
+        p = self._plan
+        if self.escapes is not None and isinstance(self.replanner, CurvedReplanner) and p is not None and \
+                not (p.partial and t >= p.times[-1] - 1e-9):
+            self._update_conflict()
+            if self._safe_for_step(t) and self._escape_held(t):
+                self.stats.count("plan-kept")
+                return
+        super()._replan(t, robot)
+
     def _adopt(self, t: float, plan: Plan) -> None:
         super()._adopt(t, plan)
         self._profile = self.replanner.last_profile
