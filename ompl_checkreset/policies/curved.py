@@ -384,6 +384,8 @@ class CurvedCheckAndReset(CheckAndReset):
         t1 = t + dt
         if not conflict > t1 + 1e-9:
             return -1
+        if conflict >= t1 + (cap + 1) * dt:  # infinite too: free of conflicts for good
+            return cap
         free = int(min(cap, math.ceil((conflict - t1) / dt - 1e-9) - 1))
         times = t1 + dt * np.arange(min(free, cap - 1) + 1)
         poses = np.array([self._plan_pose(plan, profile, u) for u in times])
