@@ -301,6 +301,7 @@ class PlanStatus(enum.Enum):
 
     EXACT = "exact"
     APPROXIMATE = "approximate"  # reported, never executed
+    PARTIAL = "partial"  # a valid path toward the goal, ending short of it (a horizon plan, when asked for)
     FAILED = "failed"
     INVALID_START = "invalid_start"
     INVALID_GOAL = "invalid_goal"
@@ -353,7 +354,10 @@ class PlanningProblem:
             from the walls, exactly; GridSearch searches the node lattice.
             ``None`` (the default): the sub-cell raster ``blocked`` alone.
         walls: the static part of ``blocked`` (the sub-cell raster of the map), when
-            known: GridSearch gives up its clearance from the walls where it costs a detour.
+            known: GridSearch gives up its clearance from the walls where it costs a detour, and
+            plans a big walled map on its static cost-to-go (``planners/route_field.py``).
+        horizon_ok: a planner may return a valid path that ends short of the goal
+            (``PlanStatus.PARTIAL``; GridSearch does on big walled maps).
     """
 
     blocked: NDArray[np.bool_]
@@ -367,6 +371,7 @@ class PlanningProblem:
     static: Any = None
     moving: NDArray[np.bool_] | None = None
     walls: NDArray[np.bool_] | None = None
+    horizon_ok: bool = False
 
     @property
     def lattice(self) -> bool:
@@ -555,7 +560,10 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     if hit_budget and not spec.threaded:
         log.warning("%s stopped by its %g s wall-clock budget: this run is not reproducible", spec.name,
                     config.budget_s)
-    if not ss.haveExactSolutionPath():
+    # A horizon plan: a Python planner's valid path toward the goal, when the problem allows one.
+    partial = not ss.haveExactSolutionPath() and problem.horizon_ok and ss.haveSolutionPath() and \
+        bool(getattr(planner, "last_stats", {}).get("partial"))
+    if not ss.haveExactSolutionPath() and not partial:
         status = PlanStatus.APPROXIMATE if ss.haveSolutionPath() else PlanStatus.FAILED
         return PlanResult(status, empty, time.perf_counter() - t_begin, count[0], hit_budget)
     path = og.PathGeometric(ss.getSolutionPath())
@@ -582,6 +590,8 @@ def solve(problem: PlanningProblem, config: PlannerConfig, seed: int) -> PlanRes
     pieces = [pts]
     if not np.array_equal(pts[0], start):
         pieces.insert(0, start[None, :])
+    if partial:
+        return PlanResult(PlanStatus.PARTIAL, np.vstack(pieces), time.perf_counter() - t_begin, count[0], hit_budget)
     tail = pts[-1]
     for q in (g_attach, goal):
         if np.array_equal(tail, q):

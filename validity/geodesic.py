@@ -211,11 +211,23 @@ class ObstacleArrival:
                 self._raise_by_walls(out[j], i, r0, r1, c0, c1)
         return out
 
-    def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
+    def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float,
+               cap: float | None = None) -> NDArray[np.float64]:
         """Min over the seen obstacles of their bounds on sub-cells ``[r0:r1, c0:c1]``, tight enough for
-        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen)."""
+        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen). With ``cap``, an obstacle
+        whose latest sighting alone bounds it above ``cap`` on the whole window is left out: entries above
+        ``cap`` may then be larger (``inf``), entries up to it are unchanged (for a query comparing with
+        times up to ``cap`` only; on a big map nearly every obstacle is that far from the robot)."""
         out = np.full((r1 - r0, c1 - c0), np.inf)
         seen = np.flatnonzero(np.isfinite(self.seen_at))
+        if cap is not None and len(seen):
+            # Distance from each latest sighting to the window's box (sub-cells [r0, r1) x [c0, c1), cells).
+            h = self.h
+            x, y = self.centers[seen, 0], self.centers[seen, 1]
+            dx = np.maximum(0.0, np.maximum(c0 * h - x, x - c1 * h))
+            dy = np.maximum(0.0, np.maximum(r0 * h - y, y - r1 * h))
+            low = self.seen_at[seen] + (np.hypot(dx, dy) - self.base_radius[seen]) / self.speeds[seen]
+            seen = seen[~(low > cap + self._margin[seen])]
         if not len(seen) or r1 <= r0 or c1 <= c0:
             return out
         parts = self._parts(seen, r0, r1, c0, c1)

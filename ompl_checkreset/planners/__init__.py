@@ -36,7 +36,8 @@ def grid_search_factory(si: Any, problem: Any) -> Any:
         from ompl_checkreset.planners.lattice_search import LatticeSearch
 
         return LatticeSearch(si, problem.static, problem.moving, margin=round(MARGIN_CELLS * k))
-    return GridSearch(si, problem.blocked, k, margin=round(MARGIN_CELLS * k), walls=getattr(problem, "walls", None))
+    return GridSearch(si, problem.blocked, k, margin=round(MARGIN_CELLS * k), walls=getattr(problem, "walls", None),
+                      partial_ok=getattr(problem, "horizon_ok", False))
 
 
 def safe_interval_factory(si: Any, problem: Any) -> Any:

@@ -273,7 +273,9 @@ class RasterPlanner(ob.Planner):
     motion of the path is also checked with ``si.checkMotion`` and the solve
     fails if one is refused (use a finer ``k`` then). With a given raster the
     exact segment test is the validity checker's own rule. ``last_stats``
-    holds the last solve's figures (``time_s`` and the subclass's own).
+    holds the last solve's figures (``time_s`` and the subclass's own); with
+    ``partial`` set there the path ends short of the goal and is handed to
+    OMPL as an approximate solution.
     """
 
     def __init__(self, si, blocked: NDArray[np.bool_] | None, cells_per_unit: float, name: str):
@@ -312,6 +314,8 @@ class RasterPlanner(ob.Planner):
             return status("TIMEOUT") if ptc() else status("ABORT")
         if self._sampled and not motions_ok(self._si, path):
             return status("ABORT")
+        if stats.get("partial"):  # a horizon plan, toward the goal (grid_search's fast path)
+            return set_solution(self, path, approximate=True, difference=float(np.hypot(*(path[-1] - goal))))
         return set_solution(self, path)
 
     def clear(self) -> None:

@@ -334,7 +334,8 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
                    box: tuple[float, float, float, float] | None = None,
                    stats: dict | None = None, window_min_subcells: int = WINDOW_MIN_SUBCELLS,
                    window_pad: int = _WINDOW_PAD, window_round: int = _WINDOW_ROUND,
-                   walls: NDArray[np.bool_] | None = None) -> NDArray[np.float64] | None:
+                   walls: NDArray[np.bool_] | None = None, partial_ok: bool = False,
+                   field_min_subcells: int | None = None) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
     sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
     of the grid path between, shortened unless ``shorten`` is off; with ``box`` (grid units, the
@@ -342,10 +343,25 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     or no path exists. A raster of more than ``window_min_subcells`` is searched in windows first, from
     ``window_pad`` sub-cells around the ends, sides rounded up to ``window_round``. ``walls`` (the raster's
     static part) lets the clearance from the walls be given up where it costs a detour
-    (:data:`MAX_CLEARANCE_DETOUR`)."""
+    (:data:`MAX_CLEARANCE_DETOUR`). A raster with walls of ``field_min_subcells`` (default
+    :data:`route_field.FIELD_MIN_SUBCELLS`) to :data:`route_field.FIELD_MAX_SUBCELLS` sub-cells is planned
+    on its static cost-to-go (:mod:`.route_field`): with ``partial_ok`` the path may end short of the goal
+    (``stats["partial"]``), before what the raster marks."""
+    from ompl_checkreset.planners import route_field
+
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
     su, sw = (np.asarray(start, dtype=float) - o) * k
     gu, gw = (np.asarray(goal, dtype=float) - o) * k
+    lo = route_field.FIELD_MIN_SUBCELLS if field_min_subcells is None else field_min_subcells
+    if walls is not None and margin > 0 and lo <= blocked.size <= route_field.FIELD_MAX_SUBCELLS and walls.any():
+        a, b = _end_cell(blocked, box, su, sw), _end_cell(blocked, box, gu, gw)
+        part: dict = {}
+        path = route_field.plan_on_field(blocked, walls, k, su, sw, gu, gw, a, b, o, shorten, margin, box, part,
+                                         partial_ok=partial_ok)
+        if path is not route_field.FULL:
+            if stats is not None:
+                stats.update(part, route=True)
+            return path
     if blocked.size > window_min_subcells:
         rows, cols = blocked.shape
         s = (min(max(math.floor(sw), 0), rows - 1), min(max(math.floor(su), 0), cols - 1))
@@ -359,6 +375,24 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     if stats is not None:
         stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")})
     return path
+
+
+def _end_cell(blocked: NDArray[np.bool_], box, u: float, w: float) -> tuple[int, int]:
+    """The sub-cell a path end ``(u, w)`` (grid units) is searched from. A point on a sub-cell's edge lies
+    in both neighbours: take one the search may use (a goal on the state space's bound has the cells
+    centred beyond it left out)."""
+    rows, cols = blocked.shape
+
+    def outside(rc: tuple[int, int]) -> bool:
+        if box is None:
+            return False
+        r, c = rc[0] + 0.5, rc[1] + 0.5
+        return r < box[1] or r > box[3] or c < box[0] or c > box[2]
+
+    rs = [math.floor(w)] + ([math.floor(w) - 1] if w == math.floor(w) else [])
+    cs = [math.floor(u)] + ([math.floor(u) - 1] if u == math.floor(u) else [])
+    found = [(min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)) for r in rs for c in cs]
+    return next((rc for rc in found if not (blocked[rc] or outside(rc))), found[0])
 
 
 def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats, walls=None):
@@ -378,19 +412,8 @@ def _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, stats, wall
         out[:, (c < ul) | (c > uh)] = True
         return out
 
-    def outside(rc: tuple[int, int]) -> bool:
-        if box is None:
-            return False
-        r, c = rc[0] + 0.5, rc[1] + 0.5
-        return r < box[1] or r > box[3] or c < box[0] or c > box[2]
-
     def cell(u: float, w: float) -> tuple[int, int]:
-        # A point on a sub-cell's edge lies in both neighbours: take one the search may use (a goal
-        # on the state space's bound has the cells centred beyond it left out).
-        rs = [math.floor(w)] + ([math.floor(w) - 1] if w == math.floor(w) else [])
-        cs = [math.floor(u)] + ([math.floor(u) - 1] if u == math.floor(u) else [])
-        found = [(min(max(r, 0), rows - 1), min(max(c, 0), cols - 1)) for r in rs for c in cs]
-        return next((rc for rc in found if not (blocked[rc] or outside(rc))), found[0])
+        return _end_cell(blocked, box, u, w)
 
     t0 = time.perf_counter()
     cells = None
@@ -436,19 +459,24 @@ class GridSearch(RasterPlanner):
             (the raster given, or sampled from the validity checker).
         shorten: string pulling after the search (on by default).
         margin: sub-cells of clearance kept where possible (module docstring); 0 by default.
-        walls: the raster's static part (``None``: unknown), for :data:`MAX_CLEARANCE_DETOUR`.
+        walls: the raster's static part (``None``: unknown), for :data:`MAX_CLEARANCE_DETOUR` and the
+            fast path of big walled maps (:mod:`.route_field`).
+        partial_ok: that fast path may end a plan short of the goal (an approximate solution to OMPL,
+            ``last_stats["partial"]``; the bridge's ``PlanStatus.PARTIAL``).
 
     ``last_stats`` holds the search time and grid path length of the last solve.
     """
 
     def __init__(self, si, blocked: NDArray[np.bool_] | None = None, cells_per_unit: float = 2, *,
                  shorten: bool = True, margin: int = 0, name: str = "GridSearch",
-                 walls: NDArray[np.bool_] | None = None):
+                 walls: NDArray[np.bool_] | None = None, partial_ok: bool = False):
         super().__init__(si, blocked, cells_per_unit, name)
         self.shorten = shorten
         self.margin = margin
         self.walls = walls
+        self.partial_ok = partial_ok
 
     def plan(self, blocked, k, start, goal, origin, box, stats):
         return plan_on_raster(blocked, k, start, goal, origin=origin, shorten=self.shorten,
-                              margin=self.margin, box=box, stats=stats, walls=self.walls)
+                              margin=self.margin, box=box, stats=stats, walls=self.walls,
+                              partial_ok=self.partial_ok)

@@ -135,7 +135,8 @@ class Escapes:
         self._synced = belief.last_seen
 
     def _raster(self, belief: Belief, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
-        a = self.arrivals.window(r0, r1, c0, c1, t_end)
+        # Every use compares with times up to t_end: obstacles that cannot arrive by then are left out.
+        a = self.arrivals.window(r0, r1, c0, c1, t_end, cap=t_end + 1.0)
         u = belief.unseen
         if u is not None and u.active:
             a = np.minimum(a, u.arrival[r0:r1, c0:c1])

@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.geometry import segments_hit_static
-from ompl_checkreset.path import time_parameterize
+from ompl_checkreset.path import polyline_length, time_parameterize
 from ompl_checkreset.planning import PlannerConfig, PlanningProblem, PlanStatus, solve
 from ompl_checkreset.policies.base import PolicyStats
 from ompl_checkreset.policies.belief import Belief
@@ -66,6 +66,8 @@ class XYReplanner(_RasterPlanning):
 
     With ``horizon > 0`` it first tries the footprints inflated to the
     earliest time the robot could reach each sub-cell, then as they are.
+    On a big walled map GridSearch may return a plan that ends short of the
+    goal (``Plan.partial``, ``planners/route_field.py``).
     After failures it spends more (x4 samples per failure, up to x64):
     mazes and narrow passages need many more samples than open space.
     """
@@ -113,15 +115,22 @@ class XYReplanner(_RasterPlanning):
                 # With line of sight the clearance from the walls is kept: a plan hugging a corner ends its
                 # steps where a check would leave a hidden cell within reach, where the robot may not stand.
                 walls=None if self.lattice or belief.stand_reach is not None else self.static,
+                # A horizon plan (GridSearch on a big walled map) is followed like a space-time one; a car-like
+                # robot's replanners turn a path into curves that end at the goal.
+                horizon_ok=sc.robot_model == "disc",
             )
             seed = _seed(self._rng)
             budget = self.planner.max_iterations * 4 ** min(effort, 3)
             result = solve(problem, dataclasses.replace(self.planner, max_iterations=budget), seed)
             self._stats.planning_times_s.append(result.planning_time_s)
             self._stats.planning_steps.append(round(t / sc.dt))
-            if result.ok:
+            partial = result.status is PlanStatus.PARTIAL
+            if partial and polyline_length(result.path) < sc.robot_speed * sc.dt:
+                partial = False  # less than a step toward the goal: not a plan
+                log.debug("horizon plan at t=%g makes no progress", t)
+            elif result.ok or partial:
                 knots, times = time_parameterize(result.path, sc.robot_speed, sc.dt, t)
-                return Plan(knots, times, partial=False, marked=marked)
+                return Plan(knots, times, partial=partial, marked=marked)
             log.debug("plan failed at t=%g (%s, inflate=%s)", t, result.status.value, inflate)
         return None
 
