@@ -86,6 +86,22 @@ def shortest_path_bound(scenario: Scenario, start, goal, margin: float, cells_pe
     straight = math.dist(start, goal)
     if scenario.static_map is None or not scenario.blocked.any():
         return straight
+    # The last answer, per map array (by identity) and query: a caller's step limit and run_episode's
+    # warning ask the same (an A* over the whole lattice, seconds on a 1024 x 1024 maze).
+    key = (tuple(map(float, start)), tuple(map(float, goal)), float(scenario.inner_radius), float(margin),
+           int(cells_per_unit))
+    if _bound_memo and _bound_memo[0][0] is scenario.blocked and _bound_memo[0][1] == key:
+        return _bound_memo[0][2]
+    out = _shortest_path_bound(scenario, start, goal, margin, cells_per_unit, straight)
+    _bound_memo[:] = [(scenario.blocked, key, out)]
+    return out
+
+
+_bound_memo: list = []
+
+
+def _shortest_path_bound(scenario: Scenario, start, goal, margin: float, cells_per_unit: int,
+                         straight: float) -> float:
     from ompl_checkreset.planners.grid_search import grid_path
     from ompl_checkreset.static_planning import ATTACH_REACH, static_planning
 

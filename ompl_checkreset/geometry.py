@@ -20,6 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 def _split_long(p0: NDArray, p1: NDArray, max_len: float) -> tuple[NDArray, NDArray, NDArray]:
     """Split segments into pieces no longer than ``max_len``; returns (a, b, owner)."""
     n = np.maximum(1, np.ceil(np.hypot(*(p1 - p0).T) / max_len).astype(int))
+    if not (n > 1).any():  # nothing to split (an obstacle's step, a robot's): the pieces are the segments
+        return p0, p0 + (p1 - p0), np.arange(len(p0))  # the end as the split computes it, bit for bit
     owner = np.repeat(np.arange(len(p0)), n)
     start = np.concatenate([[0], np.cumsum(n)[:-1]])
     j = np.arange(owner.size) - np.repeat(start, n)
@@ -120,6 +122,40 @@ def segments_hit_static(
         piece_hit[piece[bad]] = True
     hit[owner[piece_hit]] = True
     return hit
+
+
+class WallClearance:
+    """A lower bound, per map cell, on the distance from any point of the cell to every blocked cell:
+    the distance between cell centres to the nearest blocked one (SciPy's exact Euclidean distance
+    transform) less the two half-diagonals. :meth:`segments_hit` is :func:`segments_hit_static`, the
+    exact test run only on motions the bound cannot clear (on a maze nearly every obstacle's motion,
+    mid-corridor, is cleared by one lookup): the same answers, bit for bit."""
+
+    def __init__(self, blocked: NDArray[np.bool_]):
+        from scipy.ndimage import distance_transform_edt
+
+        self.blocked = blocked
+        self.any = bool(blocked.any())
+        self.clear = distance_transform_edt(~blocked) - np.sqrt(2.0) if self.any else None
+
+    def segments_hit(self, p0: ArrayLike, p1: ArrayLike, radius: float) -> NDArray[np.bool_]:
+        """(M,) :func:`segments_hit_static` of the motions ``p0 -> p1`` for a disc of ``radius``."""
+        a = np.asarray(p0, dtype=float).reshape(-1, 2)
+        b = np.asarray(p1, dtype=float).reshape(-1, 2)
+        if self.clear is None:
+            return segments_hit_static(a, b, radius, self.blocked, any_blocked=False)
+        h, w = self.blocked.shape
+        inside = _in_bounds(a, radius, (h, w)) & _in_bounds(b, radius, (h, w))
+        ix = np.clip(np.floor(a[:, 0]).astype(np.intp), 0, w - 1)
+        iy = np.clip(np.floor(a[:, 1]).astype(np.intp), 0, h - 1)
+        # Every point of the motion is within its length of a, so at least this far from every blocked cell
+        # (a margin far above the exact test's rounding).
+        far = inside & (self.clear[iy, ix] - np.hypot(*(b - a).T) > radius + 1e-6)
+        hit = ~inside
+        need = np.flatnonzero(inside & ~far)
+        if len(need):
+            hit[need] = segments_hit_static(a[need], b[need], radius, self.blocked, any_blocked=True)
+        return hit
 
 
 def discs_hit_static(

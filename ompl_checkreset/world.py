@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.geometry import _in_bounds, discs_hit_static, segments_hit_static
+from ompl_checkreset.geometry import WallClearance, _in_bounds, discs_hit_static, segments_hit_static
 from ompl_checkreset.scenario import Scenario
 
 # The paper's grid moves: the 8 compass directions plus staying put.
@@ -93,8 +93,13 @@ class World:
         self._stay_is_zero = bool(np.all(self._moves[:, 0] == 0.0))  # speeds * dt finite
         h, w = self._blocked.shape
         self._box_hi = np.array([w - self._wall_radius, h - self._wall_radius])
+        # The exact static test, skipped for motions far from every wall (on a 1024 x 1024 maze it was
+        # 1.8 ms of every step): the same answers, so the same draws.
+        self._walls = WallClearance(self._blocked) if self._has_map else None
 
     def _valid(self, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
+        if self._walls is not None:
+            return ~self._walls.segments_hit(p0, p1, self._wall_radius)
         return ~segments_hit_static(p0, p1, self._wall_radius, self._blocked, any_blocked=self._has_map)
 
     def step(self) -> NDArray[np.float64]:
@@ -143,7 +148,7 @@ class World:
         # box) or the old one, so without a map it is valid by construction. With one, the swept test
         # measures the end as p + 1.0 * (q - p), which may differ from q in the last bit: test q itself.
         if self._has_map:
-            assert not discs_hit_static(new, self._wall_radius, self._blocked, any_blocked=True).any()
+            assert not self._walls.segments_hit(new, new, self._wall_radius).any()
         self.positions = new
         self.steps += 1
         return new

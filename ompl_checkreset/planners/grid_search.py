@@ -335,7 +335,8 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
                    stats: dict | None = None, window_min_subcells: int = WINDOW_MIN_SUBCELLS,
                    window_pad: int = _WINDOW_PAD, window_round: int = _WINDOW_ROUND,
                    walls: NDArray[np.bool_] | None = None, partial_ok: bool = False,
-                   field_min_subcells: int | None = None) -> NDArray[np.float64] | None:
+                   field_min_subcells: int | None = None, field_window: int | None = None,
+                   field_horizon: int | None = None) -> NDArray[np.float64] | None:
     """A path (M, 2), cells, from ``start`` to ``goal`` over the raster (``k`` sub-cells per cell,
     sub-cell ``[r, c]`` covering ``origin + ([c, c + 1], [r, r + 1]) / k``): the exact ends, the centres
     of the grid path between, shortened unless ``shorten`` is off; with ``box`` (grid units, the
@@ -346,7 +347,8 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     (:data:`MAX_CLEARANCE_DETOUR`). A raster with walls of ``field_min_subcells`` (default
     :data:`route_field.FIELD_MIN_SUBCELLS`) to :data:`route_field.FIELD_MAX_SUBCELLS` sub-cells is planned
     on its static cost-to-go (:mod:`.route_field`): with ``partial_ok`` the path may end short of the goal
-    (``stats["partial"]``), before what the raster marks."""
+    (``stats["partial"]``), before what the raster marks; ``field_window`` and ``field_horizon`` replace its
+    :data:`route_field.WINDOW` and :data:`route_field.HORIZON`."""
     from ompl_checkreset.planners import route_field
 
     o = np.zeros(2) if origin is None else np.asarray(origin, dtype=float)
@@ -356,8 +358,10 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     if walls is not None and margin > 0 and lo <= blocked.size <= route_field.FIELD_MAX_SUBCELLS and walls.any():
         a, b = _end_cell(blocked, box, su, sw), _end_cell(blocked, box, gu, gw)
         part: dict = {}
-        path = route_field.plan_on_field(blocked, walls, k, su, sw, gu, gw, a, b, o, shorten, margin, box, part,
-                                         partial_ok=partial_ok)
+        path = route_field.plan_on_field(
+            blocked, walls, k, su, sw, gu, gw, a, b, o, shorten, margin, box, part, partial_ok=partial_ok,
+            window=route_field.WINDOW if field_window is None else field_window,
+            horizon=route_field.HORIZON if field_horizon is None else field_horizon)
         if path is not route_field.FULL:
             if stats is not None:
                 stats.update(part, route=True)
@@ -373,7 +377,7 @@ def plan_on_raster(blocked: NDArray[np.bool_], k: float, start: NDArray, goal: N
     part: dict = {}
     path = _plan_whole(blocked, k, su, sw, gu, gw, o, shorten, margin, box, part, walls)
     if stats is not None:
-        stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")})
+        stats.update({key: v for key, v in part.items() if key not in ("cells", "wide")}, clearance=part["wide"])
     return path
 
 

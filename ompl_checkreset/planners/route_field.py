@@ -52,7 +52,8 @@ from numpy.typing import NDArray
 FIELD_MIN_SUBCELLS = 2**20
 FIELD_MAX_SUBCELLS = 2**24
 WINDOW = 256  # sub-cells per side of the search window around the start
-HORIZON = 2048  # sub-cells of static route followed beyond the window at most (1024 cells at k = 2)
+HORIZON = 1024  # sub-cells of static route followed beyond the window at most (512 cells at k = 2)
+PULL = 512  # string pulling on the plan's first this many sub-cells (its grid path beyond)
 FULL = object()  # the answer when only the whole-raster search will do
 
 
@@ -176,7 +177,7 @@ def _window(shape: tuple[int, int], s: tuple[int, int], side: int) -> tuple[int,
 def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float, su: float, sw: float,
                   gu: float, gw: float, a: tuple[int, int], b: tuple[int, int], o: NDArray, shorten: bool,
                   margin: int, box, stats: dict, *, partial_ok: bool, window: int = WINDOW,
-                  horizon: int = HORIZON):
+                  horizon: int = HORIZON, pull: int = PULL):
     """A path (M, 2), cells, from the start to the goal or, with ``partial_ok``, toward it (module
     docstring); ``None`` when the raster has none; :data:`FULL` when the whole-raster search must decide.
     ``su, sw``, ``gu, gw``: the ends in grid units; ``a``, ``b``: their sub-cells. ``stats`` gets
@@ -223,7 +224,12 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
     region = (int(cells[:, 0].min()), int(cells[:, 0].max()) + 1, int(cells[:, 1].min()), int(cells[:, 1].max()) + 1)
     raster = local_raster(blocked, walls, region, margin, [a, b], field.kept, grow)
     local_cells = cells - [region[0], region[2]]
-    hit = np.flatnonzero(raster[local_cells[:, 0], local_cells[:, 1]])
+    # A sub-cell marked, or a diagonal move past a marked corner (the static route cuts no corner of S,
+    # but one of R may be marked): the plan stops before it.
+    bad = raster[local_cells[:, 0], local_cells[:, 1]]
+    r, c = local_cells[:, 0], local_cells[:, 1]
+    bad[1:] |= raster[r[:-1], c[1:]] | raster[r[1:], c[:-1]]
+    hit = np.flatnonzero(bad)
     if len(hit):
         if not partial_ok:
             return FULL
@@ -233,16 +239,27 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
         cells, local_cells, complete = cells[:first], local_cells[:first], False
     steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
     grid = float((steps == 1).sum() + math.sqrt(2.0) * (steps == 2).sum())
-    stats.update(partial=not complete, grid_length=grid / k, bound=cost / field.q / k,
+    stats.update(partial=not complete, grid_length=grid / k, bound=cost / field.q / k, grown=grow, kept=field.kept,
                  route_s=time.perf_counter() - t0, field_s=t1 - t0, search_s=time.perf_counter() - t0)
     ro = np.array([region[2], region[0]], dtype=float)  # (u, w) of the region's corner
-    uw = np.vstack([[[su - ro[0], sw - ro[1]]], local_cells[:, ::-1] + 0.5]
-                   + ([[[gu - ro[0], gw - ro[1]]]] if complete else []))
+    centres = local_cells[:, ::-1] + 0.5
+    # String pulling on the part the robot will follow before its next replan (about 90 steps a plan on
+    # the 1024 x 1024 maze); beyond it the grid path, straight runs merged (the same polyline).
+    n = len(centres) if not shorten else min(len(centres), pull)
+    ahead = np.vstack([[[su - ro[0], sw - ro[1]]], centres[:n]]
+                      + ([[[gu - ro[0], gw - ro[1]]]] if complete and n == len(centres) else []))
     if shorten:
         sub_box = None if box is None else (box[0] - ro[0], box[1] - ro[1], box[2] - ro[0], box[3] - ro[1])
         line = RasterLine(raster, sub_box)
-        uw = string_pull(uw, lambda p, q: line.clear(p[0], p[1], q[0], q[1]))
-    return (drop_repeats(uw) + ro) / k + o
+        ahead = string_pull(ahead, lambda p, q: line.clear(p[0], p[1], q[0], q[1]))
+    pieces = [ahead]
+    if n < len(centres):
+        rest = centres[n - 1:]
+        turn = np.any(np.diff(rest, 2, axis=0) != 0, axis=1)  # the direction changes after vertex i + 1
+        pieces.append(rest[1:][np.append(turn, True)])
+        if complete:
+            pieces.append([[gu - ro[0], gw - ro[1]]])
+    return (drop_repeats(np.vstack(pieces)) + ro) / k + o
 
 
 def _exit(d: NDArray[np.int64], field: RouteField, win: tuple[int, int, int, int], shape: tuple[int, int],
