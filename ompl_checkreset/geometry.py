@@ -125,36 +125,41 @@ def segments_hit_static(
 
 
 class WallClearance:
-    """A lower bound, per map cell, on the distance from any point of the cell to every blocked cell:
-    the distance between cell centres to the nearest blocked one (SciPy's exact Euclidean distance
-    transform) less the two half-diagonals. :meth:`segments_hit` is :func:`segments_hit_static`, the
-    exact test run only on motions the bound cannot clear (on a maze nearly every obstacle's motion,
-    mid-corridor, is cleared by one lookup): the same answers, bit for bit."""
+    """:func:`segments_hit_static` with a cheap test first: the exact distance from a motion's start to the
+    blocked cells around it, less the motion's length, clears it when that exceeds the radius (every point
+    of the motion is within its length of the start). The exact swept test runs only on the motions that
+    test cannot clear (on a maze, obstacles next to a wall): the same answers, bit for bit."""
 
     def __init__(self, blocked: NDArray[np.bool_]):
-        from scipy.ndimage import distance_transform_edt
-
         self.blocked = blocked
         self.any = bool(blocked.any())
-        self.clear = distance_transform_edt(~blocked) - np.sqrt(2.0) if self.any else None
 
     def segments_hit(self, p0: ArrayLike, p1: ArrayLike, radius: float) -> NDArray[np.bool_]:
         """(M,) :func:`segments_hit_static` of the motions ``p0 -> p1`` for a disc of ``radius``."""
         a = np.asarray(p0, dtype=float).reshape(-1, 2)
         b = np.asarray(p1, dtype=float).reshape(-1, 2)
-        if self.clear is None:
-            return segments_hit_static(a, b, radius, self.blocked, any_blocked=False)
+        if not self.any or not len(a):
+            return segments_hit_static(a, b, radius, self.blocked, any_blocked=self.any)
         h, w = self.blocked.shape
         inside = _in_bounds(a, radius, (h, w)) & _in_bounds(b, radius, (h, w))
+        # Clear when the start is farther than this from every blocked cell (a margin far above rounding).
+        need = radius + np.hypot(*(b - a).T) + 1e-6
+        n = int(np.ceil(need.max())) + 1  # a cell more than n away is at least n from the start's cell
         ix = np.clip(np.floor(a[:, 0]).astype(np.intp), 0, w - 1)
         iy = np.clip(np.floor(a[:, 1]).astype(np.intp), 0, h - 1)
-        # Every point of the motion is within its length of a, so at least this far from every blocked cell
-        # (a margin far above the exact test's rounding).
-        far = inside & (self.clear[iy, ix] - np.hypot(*(b - a).T) > radius + 1e-6)
+        off = np.arange(-n, n + 1)
+        cx = ix[:, None, None] + off[None, None, :]
+        cy = iy[:, None, None] + off[None, :, None]
+        cx, cy = np.broadcast_arrays(cx, cy)
+        ok = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
+        blk = np.zeros(cx.shape, dtype=bool)
+        blk[ok] = self.blocked[cy[ok], cx[ok]]
+        d = np.where(blk, point_square_dist(a[:, 0, None, None], a[:, 1, None, None], cx, cy), np.inf)
+        far = inside & (d.reshape(len(a), -1).min(axis=1) > need)
         hit = ~inside
-        need = np.flatnonzero(inside & ~far)
-        if len(need):
-            hit[need] = segments_hit_static(a[need], b[need], radius, self.blocked, any_blocked=True)
+        rest = np.flatnonzero(inside & ~far)
+        if len(rest):
+            hit[rest] = segments_hit_static(a[rest], b[rest], radius, self.blocked, any_blocked=True)
         return hit
 
 
