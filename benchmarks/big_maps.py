@@ -54,12 +54,49 @@ def child(case: str, planner: str, seed: int, cap: int | None = None) -> None:
     r = run_episode(sc, planner)
     t_run = time.perf_counter() - t2
     peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
+    extra = replan_ratio(sc, r) if case == "maze" and planner == "GridSearch" else {}
     print(json.dumps(dict(case=case, planner=planner, seed=seed, reached=r.reached_goal, steps=r.steps,
                           max_steps=sc.max_steps, collisions=r.collisions, shortest_bound=round(bound, 1),
                           path=round(r.path_length, 1), failed_plans=r.failed_plans, replans=r.replans,
                           build_s=round(t_build, 2), bound_s=round(t_bound, 2), run_s=round(t_run, 1),
                           total_s=round(t_build + t_bound + t_run, 1), peak_gb=round(peak_gb, 2),
-                          step_limit_needed=needed, per_step_s=round(t_run / max(1, r.steps), 4))))
+                          step_limit_needed=needed, per_step_s=round(t_run / max(1, r.steps), 4), **extra)))
+
+
+def replan_ratio(sc, result, repeats: int = 3) -> dict:
+    """One replan's search both ways, side by side in this process: GridSearch on the whole raster (the
+    path before planners/route_field.py) and on the cached static cost-to-go, from the same points of the
+    episode's path against the footprints of obstacles placed near them (median of ``repeats`` each)."""
+    import numpy as np
+
+    from ompl_checkreset.planners import route_field
+    from ompl_checkreset.planners.common import grid_box
+    from ompl_checkreset.planners.grid_search import MARGIN_CELLS, plan_on_raster
+    from ompl_checkreset.planning import PlannerConfig
+    from ompl_checkreset.static_planning import static_planning
+
+    k = 2
+    r = sc.inner_radius
+    walls = static_planning(sc.blocked, r, PlannerConfig("GridSearch").margin, k).raster
+    box = grid_box(k, np.zeros(2), np.array([r, r]), np.array([sc.width - r, sc.height - r]))
+    xy = np.asarray(result.trace.robot)
+    rows, cols = walls.shape
+    yy, xx = np.ogrid[0:rows, 0:cols]
+    times = {"whole": [], "field": []}
+    builds = route_field.RouteField.builds
+    for i in np.linspace(0, max(0, len(xy) - 50), repeats).astype(int):
+        start = xy[i]
+        blocked = walls.copy()
+        c = xy[min(i + 40, len(xy) - 1)] * k  # a footprint of radius 1.2 cells on the path ahead
+        blocked |= (xx + 0.5 - c[0]) ** 2 + (yy + 0.5 - c[1]) ** 2 <= (1.2 * k) ** 2
+        for name, lo in (("whole", 2**62), ("field", None)):
+            t0 = time.perf_counter()
+            plan_on_raster(blocked, k, start, np.asarray(sc.goal, dtype=float), margin=round(MARGIN_CELLS * k),
+                           box=box, walls=walls, partial_ok=True, field_min_subcells=lo)
+            times[name].append(time.perf_counter() - t0)
+    whole, field = float(np.median(times["whole"])), float(np.median(times["field"]))
+    return dict(replan_whole_s=round(whole, 3), replan_field_s=round(field, 4), replan_ratio=round(whole / field, 1),
+                field_rebuilt=route_field.RouteField.builds - builds)
 
 
 def main() -> int:
