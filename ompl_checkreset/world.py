@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ompl_checkreset.errors import ConfigError
-from ompl_checkreset.geometry import WallClearance, _in_bounds, discs_hit_static, segments_hit_static
+from ompl_checkreset.geometry import _in_bounds, discs_hit_static, point_square_dist, segments_hit_static
 from ompl_checkreset.scenario import Scenario
 
 # The paper's grid moves: the 8 compass directions plus staying put.
@@ -93,14 +93,55 @@ class World:
         self._stay_is_zero = bool(np.all(self._moves[:, 0] == 0.0))  # speeds * dt finite
         h, w = self._blocked.shape
         self._box_hi = np.array([w - self._wall_radius, h - self._wall_radius])
-        # The exact static test, skipped for motions far from every wall (on a 1024 x 1024 maze it was
-        # 1.8 ms of every step): the same answers, so the same draws.
-        self._walls = WallClearance(self._blocked) if self._has_map else None
+        # Per map cell, a lower bound on the distance from any of its points to every blocked cell (the
+        # distance between centres to the nearest blocked one, less two half-diagonals): a random walk
+        # starting in a cell farther than its move plus its radius needs no exact test (_random_walk).
+        self._clear = None
+        if self._has_map and scenario.obstacle_motion == "random-walk":
+            from scipy.ndimage import distance_transform_edt
+
+            self._clear = distance_transform_edt(~self._blocked) - np.sqrt(2.0)
 
     def _valid(self, p0: NDArray, p1: NDArray) -> NDArray[np.bool_]:
-        if self._walls is not None:
-            return ~self._walls.segments_hit(p0, p1, self._wall_radius)
         return ~segments_hit_static(p0, p1, self._wall_radius, self._blocked, any_blocked=self._has_map)
+
+    def _random_walk(self, p: NDArray, cand: NDArray) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        """``(valid, end_hit)``, (N, 9) each: whether each move is clear of the map, and whether a disc at
+        its end meets it; exactly :func:`segments_hit_static`'s answers, in one call for the obstacles
+        near a wall only (one exact call a step instead of two over all: 0.62 against 0.76 ms a step on the
+        1024 x 1024 maze, same run)."""
+        r = self._wall_radius
+        shape = self._blocked.shape
+        inside = _in_bounds(cand, r, shape)
+        valid = inside & _in_bounds(p, r, shape)[:, None]
+        end_hit = ~inside
+        h, w = shape
+        ix = np.clip(np.floor(p[:, 0]).astype(np.intp), 0, w - 1)
+        iy = np.clip(np.floor(p[:, 1]).astype(np.intp), 0, h - 1)
+        # Every point of a move is within speed * dt of its start (a margin far above rounding): a start
+        # farther than that plus the radius from every blocked cell needs no exact test. First the cell's
+        # bound, then, for the rest, the start's exact distance to the blocked cells around it.
+        need = r + self.speeds * self.scenario.dt + 1e-6
+        near = np.flatnonzero(~(self._clear[iy, ix] > need))
+        if len(near):
+            span = int(np.ceil(need[near].max())) + 1  # a cell farther than this is at least span away
+            off = np.arange(-span, span + 1)
+            cx = ix[near, None, None] + off[None, None, :]
+            cy = iy[near, None, None] + off[None, :, None]
+            cx, cy = np.broadcast_arrays(cx, cy)
+            ok = (cx >= 0) & (cy >= 0) & (cx < w) & (cy < h)
+            blk = np.zeros(cx.shape, dtype=bool)
+            blk[ok] = self._blocked[cy[ok], cx[ok]]
+            d = np.where(blk, point_square_dist(p[near, 0, None, None], p[near, 1, None, None], cx, cy), np.inf)
+            near = near[~(d.reshape(len(near), -1).min(axis=1) > need[near])]
+        if len(near):
+            a = np.repeat(p[near], 9, axis=0)
+            b = cand[near].reshape(-1, 2)
+            hit = segments_hit_static(np.vstack([a, b]), np.vstack([b, b]), r, self._blocked, any_blocked=True)
+            m = len(a)
+            valid[near] = ~hit[:m].reshape(-1, 9)
+            end_hit[near] = hit[m:].reshape(-1, 9)
+        return valid, end_hit
 
     def step(self) -> NDArray[np.float64]:
         """Advance by ``dt``; returns the new (N, 2) positions (also in ``self.positions``)."""
@@ -113,8 +154,9 @@ class World:
         if self.scenario.obstacle_motion == "random-walk":
             # Uniform over the valid moves among the 9 (staying is always valid).
             cand = p[:, None, :] + self._moves
+            end_hit = None
             if self._has_map:
-                valid = self._valid(np.repeat(p, 9, axis=0), cand.reshape(-1, 2)).reshape(n, 9)
+                valid, end_hit = self._random_walk(p, cand)
             else:
                 # What segments_hit_static decides without a map: both ends within the free box
                 # (the comparisons of geometry._in_bounds, per coordinate).
@@ -128,7 +170,11 @@ class World:
             # as one little-endian 16-bit mask index the tables. u * count >= 0, so the cast floors.
             mask = np.packbits(valid, axis=1, bitorder="little").view("<u2")[:, 0]
             j = (self._rng.random(n) * _MASK_COUNT[mask]).astype(np.intp)
-            new = cand[self._rows, _MASK_PICK[mask, j]]
+            pick = _MASK_PICK[mask, j]
+            new = cand[self._rows, pick]
+            if end_hit is not None:
+                # The exact disc test of each new position, computed with its move (see below).
+                assert not end_hit[self._rows, pick].any()
         else:
             new = p + self.velocities * dt
             ok = self._valid(p, new)
@@ -147,8 +193,8 @@ class World:
         # Every new position is the end of a motion found valid (its end tested exactly for the free
         # box) or the old one, so without a map it is valid by construction. With one, the swept test
         # measures the end as p + 1.0 * (q - p), which may differ from q in the last bit: test q itself.
-        if self._has_map:
-            assert not self._walls.segments_hit(new, new, self._wall_radius).any()
+        if self._has_map and self.scenario.obstacle_motion != "random-walk":
+            assert not discs_hit_static(new, self._wall_radius, self._blocked, any_blocked=True).any()
         self.positions = new
         self.steps += 1
         return new
