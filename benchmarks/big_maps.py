@@ -54,13 +54,29 @@ def child(case: str, planner: str, seed: int, cap: int | None = None) -> None:
     r = run_episode(sc, planner)
     t_run = time.perf_counter() - t2
     peak_gb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20
-    extra = replan_ratio(sc, r) if case == "maze" and planner == "GridSearch" else {}
+    extra = dict(checks=r.checks, **horizon_counts(sc, r))
+    if case == "maze" and planner == "GridSearch":
+        extra.update(replan_ratio(sc, r))
     print(json.dumps(dict(case=case, planner=planner, seed=seed, reached=r.reached_goal, steps=r.steps,
                           max_steps=sc.max_steps, collisions=r.collisions, shortest_bound=round(bound, 1),
                           path=round(r.path_length, 1), failed_plans=r.failed_plans, replans=r.replans,
                           build_s=round(t_build, 2), bound_s=round(t_bound, 2), run_s=round(t_run, 1),
                           total_s=round(t_build + t_bound + t_run, 1), peak_gb=round(peak_gb, 2),
                           step_limit_needed=needed, per_step_s=round(t_run / max(1, r.steps), 4), **extra)))
+
+
+def horizon_counts(sc, result) -> dict:
+    """Plans that end short of the goal (horizon plans, planners/route_field.py) and how many of them the
+    robot followed to their end (the next plan made at the step the horizon plan ends)."""
+    import numpy as np
+
+    tr = result.trace
+    off, pts, times, steps = tr.plan_offsets, tr.plan_points, tr.plan_times, tr.plan_steps
+    goal = np.asarray(sc.goal, dtype=float)
+    short = [i for i in range(len(steps)) if np.hypot(*(pts[off[i + 1] - 1] - goal)) > sc.goal_tolerance + 1e-9]
+    ends = sum(1 for i in short if i + 1 < len(steps)
+               and steps[i + 1] >= round(times[off[i + 1] - 1] / sc.dt))
+    return dict(horizon_plans=len(short), horizon_ends_reached=ends)
 
 
 def replan_ratio(sc, result, repeats: int = 3) -> dict:

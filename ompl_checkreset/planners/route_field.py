@@ -53,7 +53,7 @@ FIELD_MIN_SUBCELLS = 2**20
 FIELD_MAX_SUBCELLS = 2**24
 WINDOW = 256  # sub-cells per side of the search window around the start
 HORIZON = 1024  # sub-cells of static route followed beyond the window at most (512 cells at k = 2)
-PULL = 512  # string pulling on the plan's first this many sub-cells (its grid path beyond)
+PULL = 1024  # string pulling on the plan's first this many sub-cells (its grid path beyond)
 FULL = object()  # the answer when only the whole-raster search will do
 
 
