@@ -211,3 +211,20 @@ def test_an_episode_plans_on_the_field_once_and_arrives(monkeypatch, seed):
     assert r.reached_goal and r.collisions == 0
     assert r.replans > 1
     assert route_field.RouteField.builds == before + 1
+
+
+def test_a_plan_does_not_depend_on_the_queries_before_it():
+    """The same query gives the same plan on a fresh field and on one that answered other queries first
+    (the clearance rule is judged per query; runs are pure functions of their inputs)."""
+    walls = _walls(5)
+    rng = np.random.default_rng(11)
+    goal = _free_point(walls, rng)
+    queries = [(_free_point(walls, rng), _marks(walls, rng, 5, [goal])) for _ in range(5)]
+    first = []
+    for s, b in queries:
+        route_field._fields.clear()
+        first.append(_plan(b | walls, walls, s, goal, fast=True, partial_ok=True, field_window=24)[0])
+    route_field._fields.clear()
+    for (s, b), want in zip(reversed(queries), reversed(first), strict=True):
+        got = _plan(b | walls, walls, s, goal, fast=True, partial_ok=True, field_window=24)[0]
+        assert (got is None and want is None) or np.array_equal(got, want)

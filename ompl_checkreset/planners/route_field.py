@@ -8,12 +8,13 @@ a few points, and the robot follows a plan only until its first conflict,
 tens of steps. So:
 
 * :class:`RouteField`, once per map, goal and raster (:func:`route_field`
-  keeps the last): the raster's static part ``S`` (the walls grown by the
-  clearance margin, as the whole-raster search grows them, or the walls alone
-  where that growth costs more than ``MAX_CLEARANCE_DETOUR``, decided from the
-  first start), a Dijkstra from the goal over it (tcod, the same integer
-  weights, 8-connected, no corner cutting): every free sub-cell's distance to
-  the goal and its route there (tcod's traversal).
+  keeps the last): a Dijkstra from the goal (tcod, the same integer weights,
+  8-connected, no corner cutting) over the raster's static part ``S``, the
+  walls grown by the clearance margin as the whole-raster search grows them,
+  and over the walls alone (built when first needed): every free sub-cell's
+  distance to the goal and its route there (tcod's traversal). A query plans
+  on the first unless keeping the clearance costs more than
+  ``MAX_CLEARANCE_DETOUR``, judged by the static distances from its start.
 * :func:`plan_on_field`, per replan: the exact planning raster ``R`` (the
   whole-raster search's, marks grown by the margin) in a window of
   ``window`` sub-cells around the start; a Dijkstra from the start in it;
@@ -30,7 +31,10 @@ tens of steps. So:
   bound: as short as the whole-raster search's. Otherwise it is a horizon
   plan (``partial``: the robot checks and replans at its end, as after a
   space-time plan); a conflict stops the robot long before that in practice.
-* String pulling runs on ``R`` over the plan's box only (its sub-cells).
+* String pulling runs on ``R`` over the plan's box only (its sub-cells), on the
+  plan's first ``pull`` sub-cells (the robot replans long before it gets
+  further); beyond, the grid path's straight runs are merged (the same
+  polyline).
 
 The guarantee does not rest on any of this: the loop scans every timed plan
 against the footprints (docs/concepts.md). A marked corridor the window
@@ -46,9 +50,9 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-# Rasters with at least this many sub-cells (a 512 x 512 map at 2 per cell) and at most MAX_SUBCELLS (the
-# field's tcod arrays are about 18 bytes per sub-cell) take the fast path when they have walls; smaller ones
-# (every preset and test world) are searched whole as before.
+# Rasters with at least this many sub-cells (a 512 x 512 map at 2 per cell) and at most FIELD_MAX_SUBCELLS (a
+# field's tcod arrays are about 18 bytes per sub-cell, and there may be two) take the fast path when they
+# have walls; smaller ones (every preset and test world) are searched whole as before.
 FIELD_MIN_SUBCELLS = 2**20
 FIELD_MAX_SUBCELLS = 2**24
 WINDOW = 256  # sub-cells per side of the search window around the start
@@ -57,61 +61,76 @@ PULL = 1024  # string pulling on the plan's first this many sub-cells (its grid 
 FULL = object()  # the answer when only the whole-raster search will do
 
 
+class StaticField:
+    """A Dijkstra from the goal over one static raster ``static`` (blocked sub-cells): ``dist`` (int32, the
+    search's integer weights, ``far`` where unreachable) and the route from any reached sub-cell."""
+
+    def __init__(self, static: NDArray[np.bool_], goal: tuple[int, int], p: int, q: int, kept: bool):
+        from ompl_checkreset.planners.grid_search import _Search
+
+        self.static, self.kept, self.p, self.q = static, kept, p, q
+        self._search = search = _Search(static.shape, p, q, False)
+        free = ~static
+        if free[goal]:
+            search.distances(free, goal)  # fills search.pf in place
+        else:
+            search.pf.distance[...] = search._max
+        self.dist = search.pf.distance
+        self.far = search._max
+
+    def cost(self, cell: tuple[int, int]) -> int | None:
+        d = int(self.dist[cell])
+        return None if d == self.far else d
+
+    def route(self, cell: tuple[int, int]) -> NDArray[np.int64]:
+        """The static route from ``cell`` (reached) to the goal: (M, 2) sub-cells."""
+        return np.asarray(self._search.pf.path_from(cell), dtype=np.int64)
+
+
 class RouteField:
-    """The static cost-to-go of one raster and goal (module docstring).
+    """The static cost-to-go of one raster and goal (module docstring): on the walls grown by the clearance
+    (built at once) and on the walls alone (built when a query first needs it), one of them per query by
+    the whole-raster search's detour rule (``grid_search.MAX_CLEARANCE_DETOUR``) applied to the static
+    distances from the query's start. A pure function of its arguments, whatever the queries' order.
 
     Args:
         walls: the raster's static part (sub-cells blocked by the map).
         goal: the goal sub-cell (row, col).
-        start: the first query's start sub-cell: decides whether the clearance from the walls is kept.
         box: the state space's bounds in grid units (sub-cells centred outside are blocked), or ``None``.
         margin: the clearance, sub-cells.
     """
 
     builds = 0  # fields built in this process (tests: one per scenario, not one per replan)
 
-    def __init__(self, walls: NDArray[np.bool_], goal: tuple[int, int], start: tuple[int, int],
-                 box: tuple[float, float, float, float] | None, margin: int):
-        from ompl_checkreset.planners.grid_search import MAX_CLEARANCE_DETOUR, _octile_f, _Search, _weights, dilate
+    def __init__(self, walls: NDArray[np.bool_], goal: tuple[int, int], box: tuple[float, float, float, float] | None,
+                 margin: int):
+        from ompl_checkreset.planners.grid_search import _weights, dilate
 
         RouteField.builds += 1
         self.walls, self.goal, self.box, self.margin = walls, goal, box, margin
-        self.shape = walls.shape
-        outside = _outside_mask(walls.shape, box)
-        wide = dilate(walls, margin, [goal]) | outside
+        self._outside = _outside_mask(walls.shape, box)
         self.p, self.q = _weights(int(walls.size))  # safe for a path through every sub-cell
-        field = self._dijkstra(_Search, ~wide)
-        self.kept = True  # the clearance from the walls is kept (else: the walls alone)
-        d0 = self._cost(field, start)
-        # The whole-raster search's detour rule (grid_search.MAX_CLEARANCE_DETOUR), on the static map.
-        if d0 is None or d0 > MAX_CLEARANCE_DETOUR * self.q * float(_octile_f(start[0] - goal[0],
-                                                                              start[1] - goal[1])):
-            near = walls | outside
-            other = self._dijkstra(_Search, ~near)
-            d1 = self._cost(other, start)
-            if d1 is not None and (d0 is None or d0 > MAX_CLEARANCE_DETOUR * d1):
-                field, wide, self.kept = other, near, False
-            del other
-        self.static = wide  # S: blocked sub-cells of the field's raster
-        self._search = field
-        self.dist = field.pf.distance  # int32, its maximum where unreachable
-        self.far = field._max
+        self.wide = StaticField(dilate(walls, margin, [goal]) | self._outside, goal, self.p, self.q, True)
+        self._near: StaticField | None = None
 
-    def _dijkstra(self, search_type, free: NDArray[np.bool_]):
-        search = search_type(self.shape, self.p, self.q, False)
-        if free[self.goal]:
-            search.distances(free, self.goal)  # fills search.pf in place
-        else:
-            search.pf.distance[...] = search._max
-        return search
+    @property
+    def near(self) -> StaticField:
+        if self._near is None:
+            self._near = StaticField(self.walls | self._outside, self.goal, self.p, self.q, False)
+        return self._near
 
-    def _cost(self, search, cell: tuple[int, int]) -> int | None:
-        d = int(search.pf.distance[cell])
-        return None if d == search._max else d
+    def pick(self, start: tuple[int, int]) -> StaticField | None:
+        """The field a query from ``start`` plans on (``None``: neither reaches it)."""
+        from ompl_checkreset.planners.grid_search import MAX_CLEARANCE_DETOUR, _octile_f
 
-    def route(self, cell: tuple[int, int]) -> NDArray[np.int64]:
-        """The static route from ``cell`` (free in the field's raster) to the goal: (M, 2) sub-cells."""
-        return np.asarray(self._search.pf.path_from(cell), dtype=np.int64)
+        d0 = self.wide.cost(start)
+        b = self.goal
+        if d0 is not None and d0 <= MAX_CLEARANCE_DETOUR * self.q * float(_octile_f(start[0] - b[0], start[1] - b[1])):
+            return self.wide
+        d1 = self.near.cost(start)
+        if d1 is None:
+            return None if d0 is None else self.wide
+        return self.near if d0 is None or d0 > MAX_CLEARANCE_DETOUR * d1 else self.wide
 
     def matches(self, walls: NDArray[np.bool_], goal: tuple[int, int], box, margin: int) -> bool:
         return self.walls is walls and self.goal == goal and self.box == box and self.margin == margin
@@ -120,14 +139,14 @@ class RouteField:
 _fields: list[RouteField] = []
 
 
-def route_field(walls: NDArray[np.bool_], goal: tuple[int, int], start: tuple[int, int],
-                box: tuple[float, float, float, float] | None, margin: int) -> RouteField:
+def route_field(walls: NDArray[np.bool_], goal: tuple[int, int], box: tuple[float, float, float, float] | None,
+                margin: int) -> RouteField:
     """The field of ``walls`` (by identity), ``goal``, ``box`` and ``margin``: the last one built if it
-    matches, else a new one (one at a time: about 75 MB on a 2048 x 2048 raster)."""
+    matches, else a new one (one at a time: about 75 MB per raster kind on a 2048 x 2048 raster)."""
     if _fields and _fields[0].matches(walls, goal, box, margin):
         return _fields[0]
     _fields.clear()
-    _fields.append(RouteField(walls, goal, start, box, margin))
+    _fields.append(RouteField(walls, goal, box, margin))
     return _fields[0]
 
 
@@ -189,8 +208,10 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
     from ompl_checkreset.planners.grid_search import _search
 
     t0 = time.perf_counter()
-    field = route_field(walls, b, a, box, margin)
+    field = route_field(walls, b, box, margin).pick(a)
     t1 = time.perf_counter()
+    if field is None:
+        return FULL
     rows, cols = blocked.shape
     win = _window(blocked.shape, a, window)
     r0, r1, c0, c1 = win
@@ -262,7 +283,7 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
     return (drop_repeats(np.vstack(pieces)) + ro) / k + o
 
 
-def _exit(d: NDArray[np.int64], field: RouteField, win: tuple[int, int, int, int], shape: tuple[int, int],
+def _exit(d: NDArray[np.int64], field: StaticField, win: tuple[int, int, int, int], shape: tuple[int, int],
           goal: tuple[int, int]) -> tuple[int, tuple[int, int]] | None:
     """``(cost, sub-cell)``: the reached window border sub-cell with a static route (or the goal, in the
     window) of least window distance plus static distance; ``None`` if none is reached."""
