@@ -56,6 +56,8 @@ SLOW: dict[str, str] = {
     "tests/test_obstacle_sizes.py::test_cli_ranges": "a whole dense episode in a subprocess, 15 s",
     "tests/test_risk_footprints.py::test_risk_episodes_check_less_and_record_their_model":
         "8 whole default episodes, 10 s",
+    "tests/test_route_field.py::test_a_512_maze_arrives_on_the_field_with_its_own_thresholds":
+        "a whole 512 x 512 maze episode, 15 to 30 s",
 }
 # Statistical tests over seeds or cases: their first KEEP parametrizations stay in the default run, the
 # others are slow.

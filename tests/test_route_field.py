@@ -228,3 +228,22 @@ def test_a_plan_does_not_depend_on_the_queries_before_it():
     for (s, b), want in zip(reversed(queries), reversed(first), strict=True):
         got = _plan(b | walls, walls, s, goal, fast=True, partial_ok=True, field_window=24)[0]
         assert (got is None and want is None) or np.array_equal(got, want)
+
+
+def test_a_512_maze_arrives_on_the_field_with_its_own_thresholds():
+    """End to end at the real size threshold (a 512 x 512 maze is 2^20 sub-cells): one field, horizon
+    plans through the OMPL bridge, the goal reached, no collision (slow: 15 to 30 s)."""
+    from ompl_checkreset.episode import run_episode, shortest_path_bound
+    from ompl_checkreset.planning import PlannerConfig
+    from ompl_checkreset.scenario import build_scenario
+
+    sc = build_scenario("maze", overrides=dict(width=512, height=512, obstacle_count=10, seed=3))
+    bound = shortest_path_bound(sc, sc.start, sc.goal, PlannerConfig("GridSearch").margin)
+    sc = sc.replace(max_steps=2 * sc.steps_needed(bound))
+    before = route_field.RouteField.builds
+    r = run_episode(sc, "GridSearch")
+    assert r.reached_goal and r.collisions == 0 and r.failed_plans == 0
+    assert route_field.RouteField.builds == before + 1
+    tr = r.trace
+    ends = tr.plan_points[tr.plan_offsets[1:] - 1]
+    assert (np.hypot(*(ends - np.asarray(sc.goal)).T) > sc.goal_tolerance).any()  # some were horizon plans
