@@ -150,13 +150,13 @@ def route_field(walls: NDArray[np.bool_], goal: tuple[int, int], box: tuple[floa
     return _fields[0]
 
 
-def _outside_mask(shape: tuple[int, int], box) -> NDArray[np.bool_]:
-    """Sub-cells centred outside ``box`` (all free when ``box`` is None)."""
+def _outside_mask(shape: tuple[int, int], box, r0: int = 0, c0: int = 0) -> NDArray[np.bool_]:
+    """Sub-cells ``[r0:r0 + rows, c0:c0 + cols]`` centred outside ``box`` (none when ``box`` is None)."""
     rows, cols = shape
     if box is None:
         return np.zeros(shape, dtype=bool)
     ul, wl, uh, wh = box
-    r, c = np.arange(rows) + 0.5, np.arange(cols) + 0.5
+    r, c = np.arange(r0, r0 + rows) + 0.5, np.arange(c0, c0 + cols) + 0.5
     return ((r < wl) | (r > wh))[:, None] | ((c < ul) | (c > uh))[None, :]
 
 
@@ -218,7 +218,7 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
     found = None
     for grow in (True, False):  # the clearance rule's raster, then the undilated one (as the whole search)
         local = local_raster(blocked, walls, win, margin, [a, b], field.kept, grow)
-        searched = local | _outside_mask(blocked.shape, box)[r0:r1, c0:c1]
+        searched = local | _outside_mask(local.shape, box, r0, c0)
         la = (a[0] - r0, a[1] - c0)
         if searched[la]:
             return FULL
