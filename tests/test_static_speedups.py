@@ -1,6 +1,6 @@
-"""Speed-ups of the static map's work on big maps, each equal bit for bit to what it replaced: the world's
-random walk (one exact wall test a step, for the obstacles near a wall) and the static sub-cell raster
-(its periodic form for k a power of two)."""
+"""Speed-ups for big maps, each equal bit for bit to what it replaced: the world's
+random walk (one exact wall test a step, for the obstacles near a wall), the static sub-cell raster (its
+periodic form for k a power of two) and the escape test's window of arrival bounds with a cap."""
 
 from __future__ import annotations
 
@@ -69,3 +69,31 @@ def test_static_raster_marks_exactly_the_subcells_within_reach(seed, k, radius, 
                 gy = max(cy - (y0 + side), y0 - (cy + 1.0), 0.0)
                 want[r, c] |= gx * gx + gy * gy < reach * reach
     assert np.array_equal(got, want)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), slack=st.floats(0.0, 30.0))
+def test_the_capped_escape_window_is_the_window_wherever_it_is_at_most_the_cap(seed, slack):
+    """``ObstacleArrival.window(..., cap)`` leaves out obstacles that cannot arrive by ``cap``: entries up to
+    the cap are the uncapped window's, bit for bit; the others stay above the cap."""
+    from validity.geodesic import ObstacleArrival
+
+    rng = np.random.default_rng(seed)
+    grid = maps.maze(24, 24, seed % 50, corridor=3, wall=1)
+    n = 8
+    arr = ObstacleArrival(grid, 2, rng.uniform(0.2, 1.0, n), rng.uniform(0.8, 1.5, n))
+    free = np.argwhere(~grid)
+    t = 0.0
+    for _ in range(3):  # a few sightings each, as checks fold them in
+        ids = rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False)
+        cells = free[rng.integers(len(free), size=len(ids))]
+        arr.sight(ids, cells[:, ::-1] + 0.5, t)
+        t += float(rng.uniform(1, 10))
+    r0, c0 = (int(v) for v in rng.integers(0, 30, 2))
+    r1, c1 = r0 + int(rng.integers(4, 18)), c0 + int(rng.integers(4, 18))
+    t_end = t + slack
+    capped = arr.window(r0, r1, c0, c1, t_end, cap=t_end + 1.0)
+    full = arr.window(r0, r1, c0, c1, t_end)
+    low = full <= t_end + 1.0
+    assert np.array_equal(capped[low], full[low])
+    assert (capped[~low] > t_end + 1.0).all()
