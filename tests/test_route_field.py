@@ -247,3 +247,13 @@ def test_a_512_maze_arrives_on_the_field_with_its_own_thresholds():
     tr = r.trace
     ends = tr.plan_points[tr.plan_offsets[1:] - 1]
     assert (np.hypot(*(ends - np.asarray(sc.goal)).T) > sc.goal_tolerance).any()  # some were horizon plans
+
+
+def test_with_nothing_marked_the_plan_reaches_the_goal():
+    """No marks anywhere (no obstacle): the plan follows the static route to the goal whatever the horizon
+    (a horizon plan would only cost a check at its end)."""
+    walls, start, goal, static = _corridor_case()
+    path, stats = _plan(walls.copy(), walls, start, goal, fast=True, partial_ok=True, field_window=16,
+                        field_horizon=8)
+    assert stats["route"] and not stats["partial"] and np.allclose(path[-1], goal)
+    assert _valid_on(walls, path, _box(walls))

@@ -236,7 +236,9 @@ def plan_on_field(blocked: NDArray[np.bool_], walls: NDArray[np.bool_], k: float
     cells = head
     if not complete:
         tail = field.route(exit_cell)
-        if not partial_ok:
+        if not partial_ok or (len(tail) > horizon + 1 and np.array_equal(blocked, walls)):
+            # The whole route: nothing marked anywhere (no obstacle in sight: a horizon plan would only
+            # add a check at its end), or no horizon plans wanted.
             horizon = len(tail)
         tail = tail[1:horizon + 1]
         cells = np.vstack([head, tail])
