@@ -122,7 +122,7 @@ class Escapes:
             return
         sc = self.scenario
         if self.arrivals is None:
-            self.arrivals = ObstacleArrival(sc.blocked, self.k, belief.speeds, belief.radii + sc.robot_radius)
+            self.arrivals = ObstacleArrival(sc.blocked, self.k, belief.speeds, belief.radii + sc.bounding_radius)
         ids = belief.seen_ids
         first = ids[~np.isfinite(self.arrivals.seen_at[ids])]
         if len(first) and self._unseen is not None:
@@ -135,8 +135,7 @@ class Escapes:
         self._synced = belief.last_seen
 
     def _raster(self, belief: Belief, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
-        # Every use compares with times up to t_end: obstacles that cannot arrive by then are left out.
-        a = self.arrivals.window(r0, r1, c0, c1, t_end, cap=t_end + 1.0)
+        a = self.arrivals.window(r0, r1, c0, c1, t_end)
         u = belief.unseen
         if u is not None and u.active:
             a = np.minimum(a, u.arrival[r0:r1, c0:c1])
