@@ -20,6 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 def _split_long(p0: NDArray, p1: NDArray, max_len: float) -> tuple[NDArray, NDArray, NDArray]:
     """Split segments into pieces no longer than ``max_len``; returns (a, b, owner)."""
     n = np.maximum(1, np.ceil(np.hypot(*(p1 - p0).T) / max_len).astype(int))
+    if not (n > 1).any():  # nothing to split (an obstacle's step, a robot's): the pieces are the segments
+        return p0, p0 + (p1 - p0), np.arange(len(p0))  # the end as the split computes it, bit for bit
     owner = np.repeat(np.arange(len(p0)), n)
     start = np.concatenate([[0], np.cumsum(n)[:-1]])
     j = np.arange(owner.size) - np.repeat(start, n)
@@ -131,6 +133,38 @@ def discs_hit_static(
     return segments_hit_static(p, p, radius, blocked, any_blocked=any_blocked)
 
 
+def _static_raster_periodic(blocked: NDArray[np.bool_], reach: float, k: int,
+                            out: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """:func:`static_raster` for ``k`` a power of two: the same test per offset, sub-cell phase and cell, but
+    on the cell grid. With ``k`` a power of two every gap below is a multiple of ``1/k``, exact in floating
+    point, so whether a sub-cell is near a cell depends only on its phase ``(i, j)`` within its cell and the
+    offset: the same raster, bit for bit, in a tenth of the time (2.6 s on a 1024 x 1024 maze before)."""
+    h, w = blocked.shape
+    side = 1.0 / k
+    n = int(np.ceil(reach)) + 1
+    view = out.reshape(h, k, w, k)  # view[R, i, C, j] is sub-cell (R k + i, C k + j)
+    for dy in range(-n, n + 1):
+        for dx in range(-n, n + 1):
+            phases = []
+            for i in range(k):
+                y0 = i * side  # the sub-cell's lower corner in its cell; the cell dy away spans [dy, dy + 1]
+                gy = max(max(dy - (y0 + side), y0 - (dy + 1.0)), 0.0)
+                for j in range(k):
+                    x0 = j * side
+                    gx = max(max(dx - (x0 + side), x0 - (dx + 1.0)), 0.0)
+                    if gy ** 2 + gx ** 2 < reach * reach:
+                        phases.append((i, j))
+            if not phases:
+                continue
+            # shifted[R, C] = blocked[R + dy, C + dx], False beyond the map.
+            shifted = np.zeros((h, w), dtype=bool)
+            shifted[max(0, -dy):h - max(0, dy), max(0, -dx):w - max(0, dx)] = \
+                blocked[max(0, dy):h + min(0, dy), max(0, dx):w + min(0, dx)]
+            for i, j in phases:
+                view[:, i, :, j] |= shifted
+    return out
+
+
 def static_raster(
     blocked: NDArray[np.bool_], radius: float, cells_per_unit: int, margin: float
 ) -> NDArray[np.bool_]:
@@ -148,6 +182,8 @@ def static_raster(
     if not blocked.any():
         return out
     reach = radius + margin
+    if k & (k - 1) == 0 and not (radius == 0 and margin == 0):
+        return _static_raster_periodic(blocked, reach, k, out)
     side = 1.0 / k
     rows = np.arange(h * k)
     cols = np.arange(w * k)
