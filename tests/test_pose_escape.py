@@ -6,6 +6,7 @@
 * The rest of an escape after its first step is an escape one step shorter
   (the closure the loop's guarantee rests on).
 * The primitives respect the model and start at the pose.
+* A plan that reaches the goal free of conflicts is a full escape.
 * A differential drive in a crowd: with escapes (the default for it) no step
   is cornered and there is no contact, on generated worlds.
 """
@@ -28,7 +29,9 @@ from ompl_checkreset.policies import curved
 from ompl_checkreset.policies.check_and_reset import CheckResetConfig, default_escape_horizon, escapes_on
 from ompl_checkreset.policies.curved import CurvedCheckAndReset
 from ompl_checkreset.policies.escape import touched
+from ompl_checkreset.policies.plans import Plan
 from ompl_checkreset.policies.pose_escape import PoseEscapes, chord_cells, primitives
+from ompl_checkreset.sensor import Observation
 
 MODELS = ["diff-drive", "car", "reeds-shepp"]
 
@@ -173,3 +176,42 @@ def test_a_robot_facing_the_map_edge_beside_its_goal_turns_instead_of_standing(e
                                                            np.array(sc.goal), esc)
     assert safe
     assert np.allclose(end, [9.45, 6.5]) and heading == pytest.approx(0.5)
+
+
+class _FixedSensor:
+    """A sensor fixture: one obstacle, always where the test puts it."""
+
+    limited = False
+
+    def __init__(self, position):
+        self.position = np.array([position], dtype=float)
+        self.speeds, self.radii = np.array([0.5]), np.array([0.5])
+
+    def __len__(self) -> int:
+        return 1
+
+    def survey(self, robot):
+        return Observation(0.0, np.array([0]), self.position)
+
+
+@pytest.mark.parametrize("goal", [(29.5, 29.5), (3.5, 29.5)])
+def test_a_plan_that_arrives_free_of_conflicts_is_a_full_escape(goal):
+    # A car 3.5 cells from the goal in the map's corner, facing it; an obstacle 3.5 cells below the goal
+    # reaches it after the plan does. No primitive keeps clear long (the edges, the obstacle), nor does
+    # following the plan and standing at its end, but arriving ends the episode: a full escape. With the
+    # goal elsewhere the same plan is just a plan.
+    sc = ocr.Scenario(width=30, height=30, start=(3.5, 3.5), goal=goal, obstacle_count=1, obstacle_speed=0.5,
+                      robot_model="car", turning_radius=3.0, seed=0)
+    planner = planner_config(None, robot_model="car")
+    pol = CurvedCheckAndReset(sc, planner, CheckResetConfig(escape="on"), np.random.default_rng(0))
+    pol.belief.survey(_FixedSensor((29.5, 26.0)), np.array([27.0, 27.0]))
+    pol.heading = math.pi / 4
+    knots = np.array([[27.0, 27.0], [29.5, 29.5]])
+    plan = Plan(knots, np.array([0.0, math.dist(knots[0], knots[1])]), partial=False)
+    conflict = pol.belief.conflict_of(plan.knots, plan.times, partial=False)
+    assert 3.6 < conflict < 9.0  # after the arrival, before the 8 steps are up
+    depth = pol._plan_depth(0.0, plan, None, conflict, 8)
+    if goal == (29.5, 29.5):
+        assert depth == 8
+    else:
+        assert 0 <= depth < 8

@@ -378,8 +378,9 @@ class CurvedCheckAndReset(CheckAndReset):
 
     def _plan_depth(self, t: float, plan: Plan, profile, conflict: float, cap: int) -> int:
         """The deepest escape, up to ``cap``, from the end of ``plan``'s step over ``[t, t + dt]`` that follows
-        the plan for a while, then a primitive (``PoseEscapes.along_plan``); ``conflict``: the plan's first
-        conflict with the belief (-1: the step itself is not free of conflicts)."""
+        the plan for a while, then a primitive (``PoseEscapes.along_plan``), or follows it to the goal
+        (``cap``); ``conflict``: the plan's first conflict with the belief (-1: the step itself is not free
+        of conflicts)."""
         dt = self.scenario.dt
         t1 = t + dt
         if not conflict > t1 + 1e-9:
@@ -387,6 +388,13 @@ class CurvedCheckAndReset(CheckAndReset):
         if conflict >= t1 + (cap + 1) * dt:  # infinite too: free of conflicts for good
             return cap
         free = int(min(cap, math.ceil((conflict - t1) / dt - 1e-9) - 1))
+        sc = self.scenario
+        for j in range(free + 1):
+            # Arriving, free of conflicts, ends the episode: as good as a full escape (docs/concepts.md).
+            u = t1 + j * dt
+            pose = self._plan_pose(plan, profile, u)
+            if sc.at_goal(pose[:2], None if sc.robot_model == "disc" else float(pose[2])):
+                return cap
         times = t1 + dt * np.arange(min(free, cap - 1) + 1)
         poses = np.array([self._plan_pose(plan, profile, u) for u in times])
         return self.escapes.along_plan(self.belief, poses, t1, free, cap)
