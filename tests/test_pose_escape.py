@@ -143,8 +143,8 @@ def test_horizon_defaults_follow_the_turn():
     assert escapes_on(CheckResetConfig(), dd)
     assert not escapes_on(CheckResetConfig(), ocr.preset("dense", robot_model="diff-drive", footprint="risk"))
     assert not escapes_on(CheckResetConfig(escape="off"), dd)
-    assert not escapes_on(CheckResetConfig(), ocr.preset("paper", robot_model="car"))
-    assert escapes_on(CheckResetConfig(escape="on"), ocr.preset("paper", robot_model="car"))
+    assert escapes_on(CheckResetConfig(), ocr.preset("paper", robot_model="car"))
+    assert not escapes_on(CheckResetConfig(), ocr.preset("paper", robot_model="car", sensor_range=30.0))
     assert default_escape_horizon(ocr.preset("paper", robot_model="car", turning_radius=5.0)) == 8
 
 

@@ -205,20 +205,15 @@ def escapes_on(config: CheckResetConfig, scenario: Scenario) -> bool:
     footprints, an unlimited sensor and at least ``ESCAPE_AREA_PER_OBSTACLE`` free cells per obstacle.
     In open space a faster robot can always get away; risk footprints are not worst-case bounds; in a
     crowd, or with never-seen obstacles possibly behind every hidden cell, a full escape is rarely there
-    to hold and the test would turn most steps into flight (docs/concepts.md, "Escapes"). For a
-    differential drive (:mod:`.pose_escape`): in every world, with worst-case footprints and an
-    unlimited sensor; it can be cornered in open space too. For ``car`` and ``reeds-shepp``: only
-    with ``"on"``."""
+    to hold and the test would turn most steps into flight (docs/concepts.md, "Escapes"). For a robot
+    that cannot move sideways (:mod:`.pose_escape`): in every world, with worst-case footprints and an
+    unlimited sensor; it can be cornered in open space too."""
     sc = scenario
     if config.escape != "auto":
         return config.escape == "on"
-    if sc.robot_model == "diff-drive":
+    if sc.robot_model != "disc":
         # In open space too: a robot that must turn to face away can be cornered anywhere.
         return sc.footprint != "risk" and not math.isfinite(sc.sensor_range)
-    if sc.robot_model != "disc":
-        # A car near a goal in the map's corner rarely holds a full escape and stalls there
-        # (docs/concepts.md, "Escapes for robots that cannot move sideways"): only on request.
-        return False
     if not sc.blocked.any() or sc.footprint == "risk" or math.isfinite(sc.sensor_range):
         return False
     return float((~sc.blocked).sum()) >= ESCAPE_AREA_PER_OBSTACLE * max(1, sc.obstacle_count)
