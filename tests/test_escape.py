@@ -19,8 +19,11 @@ import ompl_checkreset as ocr
 from ompl_checkreset import maps, simulation
 from ompl_checkreset.episode import planner_config
 from ompl_checkreset.errors import ConfigError
+from ompl_checkreset.geometry import segments_hit_static
+from ompl_checkreset.policies.belief import Belief
 from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escapes_on
-from ompl_checkreset.policies.escape import Escapes, robot_free, touched
+from ompl_checkreset.policies.escape import Escapes, pieces, robot_free
+from ompl_checkreset.sensor import Sensor
 from ompl_checkreset.world import World
 from validity.geodesic import ObstacleArrival
 
@@ -74,11 +77,134 @@ def test_arrival_bounds_only_grow_and_go_around_walls():
     assert (second >= first).all()
 
 
-def test_touched_lists_every_square_a_segment_meets_with_its_exit():
-    cells = {(ix, iy): s for ix, iy, s in touched(np.array([0.5, 0.5]), np.array([2.5, 0.5]))}
-    assert cells == pytest.approx({(0, 0): 0.25, (1, 0): 0.75, (2, 0): 1.0}, abs=1e-6)
-    diag = {(ix, iy) for ix, iy, _ in touched(np.array([0.5, 0.5]), np.array([1.5, 1.5]))}
-    assert diag == {(0, 0), (1, 0), (0, 1), (1, 1)}  # through the shared corner
+def test_pieces_give_the_squares_holding_each_stretch_and_when_it_ends():
+    # Along a lattice line: each stretch lies in the two squares beside it (either one's bound holds there).
+    along = pieces(np.array([0.0, 1.0]), np.array([2.0, 1.0]))
+    assert [(set(sq), s) for sq, s in along] == [({(0, 0), (0, 1)}, pytest.approx(0.5)),
+                                                 ({(1, 0), (1, 1)}, pytest.approx(1.0))]
+    # Through the inside of squares, a diagonal crossing a node: one square per stretch.
+    diag = pieces(np.array([0.5, 0.5]), np.array([1.5, 1.5]))
+    assert [sq for sq, _ in diag] == [((0, 0),), ((1, 1),)]
+    # A point on a node is in four squares; off the lattice in one.
+    assert set(pieces(np.array([3.0, 2.0]), np.array([3.0, 2.0]))[0][0]) == {(2, 1), (3, 1), (2, 2), (3, 2)}
+    assert pieces(np.array([3.2, 2.7]), np.array([3.2, 2.7])) == [(((3, 2),), 1.0)]
+    # A rounding error off a line is one square: the conservative side.
+    assert len(pieces(np.array([0.0, 1.0 + 1e-12]), np.array([1.0, 1.0 + 1e-12]))[0][0]) == 1
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 10_000), speed=st.floats(0.2, 1.0))
+def test_a_point_is_safe_until_the_latest_bound_of_the_squares_holding_it(seed, speed):
+    """The escape lattice's nodes and edges lie in two or four closed sub-cells; the largest of their
+    bounds is what the test uses there. An obstacle walking at its speed bound, seen again at every step
+    (the bounds folded in by a maximum), never comes within reach of such a point before it."""
+    rng = np.random.default_rng(seed)
+    blocked = _small_maze(seed % 50, corridor=2)
+    h, w = blocked.shape
+    sc = ocr.Scenario(width=w, height=h, static_map=blocked, start=(1.5, 1.5), goal=(22.5, 16.5),
+                      obstacle_count=1, obstacle_speed=speed, obstacle_motion="bounce", spawn_clearance=0.0,
+                      seed=seed, robot_radius=0.35)
+    world = World(sc, rng)
+    k, reach = 2, 0.85
+    arr = ObstacleArrival(blocked, k, np.array([speed]), np.array([reach]))
+    nodes = Escapes(sc, k, 12).nodes
+    ii, jj = np.nonzero(nodes)
+    pick = rng.choice(len(ii), size=min(300, len(ii)), replace=False)
+    # Nodes, and points halfway along lattice edges from them (valid: the lattice lemma).
+    q = np.column_stack([jj[pick] / k, ii[pick] / k])
+    q = np.vstack([q, q + [[0.5 / k, 0.0]]])
+    q = q[~segments_hit_static(q, q, 0.35, blocked)]
+    latest = np.full(len(q), -np.inf)
+    for step in range(0, 40):
+        o = world.positions[0] if step == 0 else world.step()[0]
+        arr.sight([0], [o], float(step))
+        a = arr.window(0, h * k, 0, w * k, step + 30.0)
+        for n, p in enumerate(q):
+            squares = pieces(p * k, p * k)[0][0]
+            b = max(a[iy, ix] for ix, iy in squares if 0 <= ix < w * k and 0 <= iy < h * k)
+            latest[n] = max(latest[n], b)  # bounds only grow
+        near = np.hypot(*(q - o).T) < reach
+        assert (latest[near] <= step * sc.dt + 1e-9).all()
+    assert max(len(f) for f in arr._folds) <= 4  # folds of nearby sightings merge (no pile-up)
+
+
+def _corridor2(obstacle: tuple[float, float]) -> tuple[ocr.Scenario, Belief]:
+    """A 2-cell corridor (y in [1, 3]) with one obstacle at ``obstacle``, seen at t = 0."""
+    blocked = np.zeros((4, 40), dtype=bool)
+    blocked[0], blocked[3] = True, True
+    sc = ocr.Scenario(width=40, height=4, static_map=blocked, start=(2.5, 2.0), goal=(37.5, 2.0),
+                      robot_radius=0.35, obstacle_count=1, obstacle_speed=0.3, footprint="disc",
+                      spawn_clearance=0.0, seed=0)
+    world = World(sc, np.random.default_rng(0))
+    world.positions = np.array([obstacle], dtype=float)
+    belief = Belief(sc, 2)
+    belief.survey(Sensor(world, np.inf), np.array(sc.start))
+    return sc, belief
+
+
+def test_a_robot_beside_an_obstacle_in_a_two_cell_corridor_holds_an_escape_ahead():
+    """The cause of issue 15's corridor timeouts: an obstacle (radius 0.5) hugging one wall of a 2-cell
+    corridor leaves room for a robot of radius 0.35 along the other (centres 1.12 apart, 0.85 needed), but
+    the old escape lattice (sub-cell centres, 0.75 and 1.25 from the wall) had no point there and judged
+    a sub-cell by its point nearest the obstacle: beside it no escape, so the robot never passed. On
+    the node lattice (0.5 from the wall) it holds a full one, running ahead along the wall."""
+    sc, belief = _corridor2((9.5, 2.5))
+    esc = Escapes(sc, 2, 12)
+    here = np.array([[10.0, 1.5]])
+    assert esc.depth_of(belief, here, 0.0, 12)[0] == 12
+    # Squarely beside it (centres 1.0 apart) the footprint reaches the robot's way within half a step.
+    assert esc.depth_of(belief, np.array([[9.5, 1.5]]), 0.0, 12)[0] < 12
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), x=st.floats(4.0, 30.0), y=st.floats(1.5, 2.5))
+def test_every_escape_found_is_one_when_checked_densely(seed, x, y):
+    """Soundness of the one-pass depth: rebuild an escape of the depth found (a stay, a first move, node
+    moves) by a search over the same moves checked independently: walls exactly along each move, and at
+    41 instants per step the robot's point in some closed sub-cell whose bound is later."""
+    rng = np.random.default_rng(seed)
+    sc, belief = _corridor2((float(rng.uniform(4.0, 30.0)), float(rng.uniform(1.5, 2.5))))
+    esc = Escapes(sc, 2, 12)
+    q = np.array([x, y])
+    if segments_hit_static(q, q, sc.robot_radius, sc.blocked)[0]:
+        return
+    cap = 5
+    found = int(esc.depth_of(belief, q[None, :], 0.0, cap)[0])
+    k = esc.k
+    a = esc._raster(belief, 0, 4 * k, 0, 40 * k, 10.0)
+
+    def safe_at(p, t):
+        return any(a[iy, ix] > t for ix, iy in pieces(p * k, p * k)[0][0]
+                   if 0 <= ix < 40 * k and 0 <= iy < 4 * k)
+
+    def move_ok(p0, p1, t):
+        if segments_hit_static(p0, p1, sc.robot_radius, sc.blocked)[0]:
+            return False
+        return all(safe_at(p0 + s * (p1 - p0), t + s * sc.dt) for s in np.linspace(0.0, 1.0, 41))
+
+    def run(p, j):  # the longest run of safe node moves from node p at time j, up to cap - j
+        if j >= cap:
+            return 0
+        best = 0
+        for dy, dx in esc.offsets:
+            n = p + np.array([dx, dy]) / k
+            if move_ok(p, n, j * sc.dt):
+                best = max(best, 1 + run(n, j + 1))
+                if best == cap - j:
+                    break
+        return best
+
+    stay = 0
+    while stay < cap and all(safe_at(q, s) for s in np.linspace(0.0, stay + 1.0, 8 * (stay + 1))):
+        stay += 1
+    dense = stay
+    for m in range(cap):
+        if m and not all(safe_at(q, s) for s in np.linspace(0.0, float(m), 8 * m)):
+            break
+        for n in esc.first_moves(q):
+            if move_ok(q, n, float(m)):
+                dense = max(dense, m + 1 + run(n, m + 1))
+    assert found <= dense
 
 
 def test_escape_config_is_validated_and_auto_means_walls_and_room():

@@ -34,8 +34,16 @@ from numpy.typing import NDArray
 
 _MIN_SPEED = 1e-6
 _FAR = np.iinfo(np.int32).max
+# Geodesic search domains are aligned to multiples of this many sub-cells (_fold_geodesic).
+_ANCHOR = 8
 # Times up to this size enter the rounding margin of a dropped term (a simulation's time line is shorter).
 MAX_TIME_SCALE = 1e7
+
+
+def _anchor(edge: int, size: int, up: bool) -> int:
+    """``edge`` rounded away from the box to a multiple of ``_ANCHOR``, within ``[0, size]``."""
+    edge = -(-edge // _ANCHOR) * _ANCHOR if up else (edge // _ANCHOR) * _ANCHOR
+    return min(size, max(0, edge))
 
 
 class ObstacleArrival:
@@ -46,7 +54,8 @@ class ObstacleArrival:
     one's, the geodesic folds (boxes of values), and whole-raster floors (the never-seen region's bound
     at its first sighting). :meth:`window` evaluates their maximum on the sub-cells asked for, exactly
     the values one raster folded by maxima would hold; a term is dropped only when a newer one exceeds
-    it everywhere by a margin far above rounding, so dropping it never changes a maximum.
+    it everywhere by a margin far above rounding, or folded into a newer fold whose box holds its own (by
+    a maximum), so dropping it never changes a maximum.
 
     Args:
         blocked: bool ``[rows, cols]`` of map cells, ``True`` blocked.
@@ -165,8 +174,11 @@ class ObstacleArrival:
         xs = {int(math.floor(c[0] * k - 1e-9)), int(math.floor(c[0] * k + 1e-9))}
         ys = {int(math.floor(c[1] * k - 1e-9)), int(math.floor(c[1] * k + 1e-9))}
         cx, cy = int(math.floor(c[0] * k)), int(math.floor(c[1] * k))
-        r0, r1 = max(0, cy - box), min(rows, cy + box + 1)
-        c0, c1 = max(0, cx - box), min(cols, cx + box + 1)
+        # The search's domain: the box, widened to multiples of _ANCHOR sub-cells so that the folds of
+        # nearby sightings share one domain and merge below. A path leaving the domain still leaves the
+        # box first, so what is not reached is still at least box + 1 hops away.
+        r0, r1 = _anchor(cy - box, rows, False), _anchor(cy + box + 1, rows, True)
+        c0, c1 = _anchor(cx - box, cols, False), _anchor(cx + box + 1, cols, True)
         dist = np.full((r1 - r0, c1 - c0), _FAR, dtype=np.int32)
         any_source = False
         for y in ys:
@@ -185,9 +197,20 @@ class ObstacleArrival:
         geo = (hops - 1.0) * h
         bound = self.seen_at[i] + (geo - self.base_radius[i]) / self.speeds[i]
         vals = np.where(self.passable[r0:r1, c0:c1], bound, -np.inf)
-        # Older folds stay until a later sighting's Euclidean bound exceeds them (_add_sighting): a fold
-        # over a larger box is not always larger (a source on a sub-cell edge is nearer one side).
-        self._folds[i].append((r0, r1, c0, c1, vals, float(self.seen_at[i])))
+        # Older folds inside the domain are folded into this one by a maximum and dropped (the maximum of
+        # the terms is unchanged: a fold over a larger box is not always larger, a source on a sub-cell
+        # edge is nearer one side); the others stay until a later sighting's Euclidean bound exceeds them
+        # (_add_sighting). Without this, a check every step piles up a fold per step and obstacle.
+        kept = []
+        for fold in self._folds[i]:
+            f0, f1, g0, g1, old, _ = fold
+            if r0 <= f0 and f1 <= r1 and c0 <= g0 and g1 <= c1:
+                sub = vals[f0 - r0:f1 - r0, g0 - c0:g1 - c0]
+                np.maximum(sub, old, out=sub)
+            else:
+                kept.append(fold)
+        kept.append((r0, r1, c0, c1, vals, float(self.seen_at[i])))
+        self._folds[i] = kept
         # Beyond the box every free sub-cell is at least box + 1 hops away as well.
         self._cover[i] = box * h
 

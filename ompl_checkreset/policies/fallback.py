@@ -9,7 +9,7 @@ is safe (the robot is *cornered*, the guarantee lapses for this step), the
 valid one ending farthest from every footprint.
 
 With escapes (:mod:`.escape`) the candidates also include the moves to the
-sub-cell centres within reach (the first moves of every escape), a candidate
+lattice nodes within reach (the first moves of every escape), a candidate
 is also safe when the arrival bounds around walls prove it, and only safe
 ones whose end holds a full escape are kept if some candidate holds twice
 that depth, else only those holding the deepest escape: a robot whose plan
@@ -91,10 +91,9 @@ def fallback_step(
             # room to spare: any candidate holding a full escape will do. If none does, a trap may be
             # closing more slowly than the horizon sees: keep the deepest.
             horizon = escapes.horizon
-            depth, held = escapes.deepest(belief, cand[idx], t + sc.dt, 2 * horizon)
-            if depth == 2 * horizon:
-                held = escapes.depths(belief, cand[idx], t + sc.dt, horizon)
-            idx = idx[held]
+            depths = escapes.depth_of(belief, cand[idx], t + sc.dt, 2 * horizon)
+            depth = int(depths.max())
+            idx = idx[depths >= (horizon if depth == 2 * horizon else depth)]
             report = EscapeReport(depth, horizon)
         best = idx[np.argmin(np.hypot(*(cand[idx] - goal).T), axis=0)]
         return cand[best].copy(), True, report
