@@ -87,10 +87,13 @@ class DenseArrival:
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 10**6), n=st.integers(1, 4), events=st.integers(3, 25),
-       violate=st.booleans())
-def test_terms_equal_the_dense_rasters(seed, n, events, violate):
+       violate=st.booleans(), size=st.sampled_from([(20, 16), (48, 40)]))
+def test_terms_equal_the_dense_rasters(seed, n, events, violate, size):
     rng = np.random.default_rng(seed)
-    blocked = maps.maze(20, 16, seed % 97, corridor=2, wall=1)
+    # The larger map: geodesic boxes smaller than the map, so older folds merge into newer ones or stay apart
+    # (ObstacleArrival widens a fold's domain to multiples of 8 sub-cells: beyond the box the Euclidean
+    # bound is already the larger, so the values are the dense rasters' all the same).
+    blocked = maps.maze(size[0], size[1], seed % 97, corridor=2, wall=1)
     k = 2
     speeds = rng.uniform(0.2, 0.8, n)
     radii = rng.uniform(0.5, 1.2, n)

@@ -176,7 +176,8 @@ class ObstacleArrival:
         cx, cy = int(math.floor(c[0] * k)), int(math.floor(c[1] * k))
         # The search's domain: the box, widened to multiples of _ANCHOR sub-cells so that the folds of
         # nearby sightings share one domain and merge below. A path leaving the domain still leaves the
-        # box first, so what is not reached is still at least box + 1 hops away.
+        # box first, so what is not reached is still at least box + 1 hops away; beyond the box the
+        # Euclidean bound is at least as large anyway, so the values are those of the box alone.
         r0, r1 = _anchor(cy - box, rows, False), _anchor(cy + box + 1, rows, True)
         c0, c1 = _anchor(cx - box, cols, False), _anchor(cx + box + 1, cols, True)
         dist = np.full((r1 - r0, c1 - c0), _FAR, dtype=np.int32)
