@@ -118,7 +118,7 @@ def test_a_point_is_safe_until_the_latest_bound_of_the_squares_holding_it(seed, 
     for step in range(0, 40):
         o = world.positions[0] if step == 0 else world.step()[0]
         arr.sight([0], [o], float(step))
-        a = arr.window(0, h * k, 0, w * k, step + 30.0)
+        a = arr.window(0, h * k, 0, w * k, 100.0)  # exact up to t = 100, past the walk
         for n, p in enumerate(q):
             squares = pieces(p * k, p * k)[0][0]
             b = max(a[iy, ix] for ix, iy in squares if 0 <= ix < w * k and 0 <= iy < h * k)

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ompl_checkreset import maps
-from validity.geodesic import ObstacleArrival
+from validity.geodesic import WINDOW_SLACK, ObstacleArrival
 
 _FAR = np.iinfo(np.int32).max
 
@@ -120,5 +120,11 @@ def test_terms_equal_the_dense_rasters(seed, n, events, violate, size):
         r0, c0 = int(rng.integers(0, rows - 1)), int(rng.integers(0, cols - 1))
         r1, c1 = int(rng.integers(r0 + 1, rows + 1)), int(rng.integers(c0 + 1, cols + 1))
         t_end = t + float(rng.uniform(0, 30))
-        assert np.array_equal(lazy.window(r0, r1, c0, c1, t_end), dense.window(r0, r1, c0, c1, t_end))
-    assert np.array_equal(lazy.window(0, rows, 0, cols, t + 50), dense.window(0, rows, 0, cols, t + 50))
+        assert np.array_equal(*_upto(t_end, lazy.window(r0, r1, c0, c1, t_end), dense.window(r0, r1, c0, c1, t_end)))
+    assert np.array_equal(*_upto(t + 50, lazy.window(0, rows, 0, cols, t + 50), dense.window(0, rows, 0, cols, t + 50)))
+
+
+def _upto(t_end, *windows):
+    """The windows as a query up to ``t_end`` reads them: exact up to ``t_end + WINDOW_SLACK``, anything later
+    alike (``ObstacleArrival.window`` may report it as inf)."""
+    return [np.minimum(w, t_end + WINDOW_SLACK) for w in windows]

@@ -34,6 +34,8 @@ from numpy.typing import NDArray
 
 _MIN_SPEED = 1e-6
 _FAR = np.iinfo(np.int32).max
+# Window values up to this much past the queried time are exact (ObstacleArrival.window).
+WINDOW_SLACK = 1e-6
 # Geodesic search domains are aligned to multiples of this many sub-cells (_fold_geodesic).
 _ANCHOR = 8
 # Times up to this size enter the rounding margin of a dropped term (a simulation's time line is shorter).
@@ -215,41 +217,32 @@ class ObstacleArrival:
         # Beyond the box every free sub-cell is at least box + 1 hops away as well.
         self._cover[i] = box * h
 
-    def _parts(self, ids: NDArray, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
-        """(len(ids), r1 - r0, c1 - c0): :meth:`_part` of each, the Euclidean terms of all in one pass."""
-        out = np.full((len(ids), r1 - r0, c1 - c0), -np.inf)
-        rows = [(j, i, x, y, t) for j, i in enumerate(ids) for x, y, t in self._sightings[i]]
-        if rows:
-            j, i, x, y, t = (np.array(v) for v in zip(*rows, strict=True))
-            h = self.h
-            lo_x, lo_y = self._lo_x[c0:c1], self._lo_y[r0:r1]
-            # The same operations, element by element, as _euclid: the same values.
-            dx = np.maximum(0.0, np.maximum(lo_x[None, :] - x[:, None], x[:, None] - (lo_x[None, :] + h)))
-            dy = np.maximum(0.0, np.maximum(lo_y[None, :] - y[:, None], y[:, None] - (lo_y[None, :] + h)))
-            d = np.hypot(dy[:, :, None], dx[:, None, :])
-            b = t[:, None, None] + (d - self.base_radius[i][:, None, None]) / self.speeds[i][:, None, None]
-            starts = np.flatnonzero(np.r_[True, j[1:] != j[:-1]])  # rows are grouped by obstacle
-            out[j[starts]] = np.maximum.reduceat(b, starts, axis=0)
-        for j, i in enumerate(ids):
-            if self._floors[i] or self._folds[i]:
-                self._raise_by_walls(out[j], i, r0, r1, c0, c1)
-        return out
-
     def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
         """Min over the seen obstacles of their bounds on sub-cells ``[r0:r1, c0:c1]``, tight enough for
-        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen)."""
+        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen): every value up to
+        ``t_end + WINDOW_SLACK`` is exact; a larger one may be reported as ``inf``. Each obstacle is
+        evaluated only on the sub-cells its latest sighting's Euclidean bound reaches by then (elsewhere
+        its bound, the maximum of its terms, is later), so far obstacles cost nothing."""
         out = np.full((r1 - r0, c1 - c0), np.inf)
         seen = np.flatnonzero(np.isfinite(self.seen_at))
         if not len(seen) or r1 <= r0 or c1 <= c0:
             return out
-        parts = self._parts(seen, r0, r1, c0, c1)
-        early = parts.reshape(len(seen), -1).min(axis=1) < t_end
-        for j, i in enumerate(seen):
-            part = parts[j]
-            if early[j]:
+        k = self.k
+        for i in seen:
+            x, y = self.centers[i]
+            reach = self.speeds[i] * (t_end + WINDOW_SLACK - self.seen_at[i]) + self.base_radius[i] + 1e-9
+            if reach < 0:
+                continue
+            a0, a1 = max(r0, math.floor((y - reach) * k)), min(r1, math.floor((y + reach) * k) + 1)
+            b0, b1 = max(c0, math.floor((x - reach) * k)), min(c1, math.floor((x + reach) * k) + 1)
+            if a0 >= a1 or b0 >= b1:
+                continue
+            part = self._part(i, a0, a1, b0, b1)
+            if part.min() < t_end:
                 need = self.speeds[i] * (t_end - self.seen_at[i]) + self.base_radius[i] + 2.0 * self.h
                 if need > self._cover[i]:
                     self._fold_geodesic(i, max(need * 1.5, 4.0))
-                    part = self._part(i, r0, r1, c0, c1)
-            out = np.minimum(out, part)
+                    part = self._part(i, a0, a1, b0, b1)
+            sub = out[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
+            np.minimum(sub, part, out=sub)
         return out
