@@ -13,6 +13,7 @@ accepted, reached, collisions, path over optimal (median, p90), wall time per ep
 
     python benchmarks/movingai.py                 # writes out/movingai/, prints the table
     python benchmarks/movingai.py --quick         # 5 problems per map, GridSearch only
+    python benchmarks/movingai.py --map-seed 1 --planners GridSearch --obstacles 10   # other maps
     python benchmarks/movingai.py --write-test-data   # the small maps of tests/data/movingai/
 
 Times are medians measured side by side in one run on a shared machine; compare them, do not quote them.
@@ -211,6 +212,9 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--radius", type=float, default=0.35)
     ap.add_argument("--timeout", type=float, default=60.0, help="per episode, s (past it: not reached)")
+    ap.add_argument("--map-seed", type=int, default=0, help="seed of the generated maps and problems (0: the table's)")
+    ap.add_argument("--planners", default=None, help="comma-separated (default GridSearch,RRTConnect)")
+    ap.add_argument("--obstacles", default="0,10", help="comma-separated moving obstacle counts")
     ap.add_argument("--write-test-data", action="store_true", help="write the small maps of tests/data/movingai")
     args = ap.parse_args()
     if args.write_test_data:
@@ -218,9 +222,14 @@ def main() -> int:
             print(p)
         return 0
     per_map = 5 if args.quick else args.per_map
-    scens = write_set(OUT, args.size, per_map)  # the same maps and problems every time (seeded)
+    # The same maps and problems every time (seeded); another map seed in a folder of its own.
+    out = OUT if args.map_seed == 0 else OUT.parent / f"movingai-seed{args.map_seed}"
+    scens = write_set(out, args.size, per_map, args.map_seed)
     planners = ["GridSearch"] if args.quick else ["GridSearch", "RRTConnect"]
-    rows = run(scens, planners, [0, 10], args.jobs, args.radius, args.timeout)
+    if args.planners:
+        planners = args.planners.split(",")
+    counts = [int(c) for c in args.obstacles.split(",")]
+    rows = run(scens, planners, counts, args.jobs, args.radius, args.timeout)
     print(table(rows))
     return 0
 

@@ -33,6 +33,7 @@ is read from it (no bisection over depths).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -126,8 +127,6 @@ class Escapes:
         self.h = 1.0 / self.k
         self.reach = sc.robot_speed * sc.dt
         self.free = robot_free(sc.blocked, sc.robot_radius, self.k)
-        # Lattice nodes keeping the robot's radius from the walls, inside the map's box (margin 0).
-        self.nodes = StaticPlanning(sc.blocked, sc.robot_radius, 0.0, self.k).nodes
         r = int(math.floor(self.reach / self.h + _EPS))
         # Moves within one step along lattice lines and sub-cell diagonals: the lattice lemma
         # (static_planning) proves them clear of the walls from the nodes they pass.
@@ -143,6 +142,13 @@ class Escapes:
         self._synced: object = None
         self._unseen: NDArray[np.float64] | None = None  # the never-seen region's raster at the last sync
         self.passes = 0  # backward passes computed (cost, for benchmarks)
+
+    @functools.cached_property
+    def nodes(self) -> NDArray[np.bool_]:
+        """Lattice nodes keeping the robot's radius from the walls, inside the map's box (margin 0); built
+        on first use (a subclass with moves of its own never needs them)."""
+        sc = self.scenario
+        return StaticPlanning(sc.blocked, sc.robot_radius, 0.0, self.k).nodes
 
     # -- the belief as arrival bounds -----------------------------------------
 
