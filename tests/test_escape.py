@@ -21,7 +21,7 @@ from ompl_checkreset.episode import planner_config
 from ompl_checkreset.errors import ConfigError
 from ompl_checkreset.geometry import segments_hit_static
 from ompl_checkreset.policies.belief import Belief
-from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escapes_on
+from ompl_checkreset.policies.check_and_reset import CheckAndReset, CheckResetConfig, escape_horizon, escapes_on
 from ompl_checkreset.policies.escape import Escapes, pieces, robot_free
 from ompl_checkreset.sensor import Sensor
 from ompl_checkreset.world import World
@@ -217,7 +217,8 @@ def test_escape_config_is_validated_and_auto_means_walls_and_room():
     assert not escapes_on(auto, ocr.preset("default")) and not escapes_on(auto, ocr.preset("dense"))
     assert not escapes_on(auto, ocr.preset("maze", footprint="risk"))
     assert not escapes_on(auto, ocr.preset("maze", sensor_range=30.0))
-    assert not escapes_on(CheckResetConfig(escape="on"), ocr.preset("maze", robot_model="car"))
+    # A car's escapes are its own moves (policies/pose_escape.py).
+    assert escapes_on(CheckResetConfig(escape="on"), ocr.preset("maze", robot_model="car"))
 
 
 # -- a corridor entered from both ends ---------------------------------------------------------------------
@@ -285,7 +286,7 @@ def test_no_cornered_step_when_the_start_holds_a_full_escape(map_seed, seed, cor
     pol = CheckAndReset(sc, planner_config("RRTConnect"), cfg, np.random.default_rng(0))
     sim = simulation.Simulation(sc, lambda i, s, rng: pol)
     sim.reset()
-    esc = Escapes(sc, cfg.cells_per_unit, cfg.escape_horizon)
+    esc = Escapes(sc, cfg.cells_per_unit, escape_horizon(cfg, sc))
     if not esc.depths(pol.belief, np.array([start]), 0.0)[0]:
         return  # no refuge at the start: the property says nothing
     r = ocr.run_episode(sc, planner="RRTConnect", policy_config=cfg)
