@@ -34,8 +34,9 @@ MAX_SIM_TIME = 1e9
 MAX_SPEED = 1e6
 # Robots of a fleet: a step of 64 crossing robots takes ~1 s (each tests every other's announced path).
 MAX_ROBOTS = 64
-# Depth of the escape test, steps (CheckResetConfig.escape_horizon): its cost grows with the square of
-# it when no full escape exists, and beyond a few hundred steps every footprint covers a maze anyway.
+# Depth of the escape test, steps (CheckResetConfig.escape_horizon): its cost grows with its cube (one pass
+# of that many layers, each over an area growing with the square of the steps so far), and beyond a few
+# hundred steps every footprint covers a maze anyway.
 MAX_ESCAPE_HORIZON = 200
 
 # -- the benchmark -----------------------------------------------------------------------

@@ -109,6 +109,32 @@ def pieces(p0: NDArray, p1: NDArray) -> list[tuple[tuple[tuple[int, int], ...], 
     return out
 
 
+def touched(p0: NDArray, p1: NDArray) -> list[tuple[int, int, float]]:
+    """Sub-cells (closed unit squares, in sub-cell coordinates) a segment ``p0 -> p1`` meets, each with
+    the last fraction ``s`` of the segment at which it is still in it: ``(ix, iy, s)`` (every square, where
+    :func:`pieces` keeps one per stretch; the reference of ``pose_escape.chord_cells``).
+
+    A robot moving along it over ``[t, t + dt]`` is in square ``(ix, iy)`` only until ``t + s dt``.
+    """
+    lo = np.floor(np.minimum(p0, p1) - 1e-9).astype(int)
+    hi = np.floor(np.maximum(p0, p1) + 1e-9).astype(int)
+    d = p1 - p0
+    out = []
+    for iy in range(lo[1], hi[1] + 1):
+        for ix in range(lo[0], hi[0] + 1):
+            s0, s1 = 0.0, 1.0
+            for axis, (a, b) in enumerate(((ix, ix + 1), (iy, iy + 1))):
+                if abs(d[axis]) < 1e-15:
+                    if not (a - 1e-9 <= p0[axis] <= b + 1e-9):
+                        s0, s1 = 1.0, 0.0
+                    continue
+                u, w = (a - p0[axis]) / d[axis], (b - p0[axis]) / d[axis]
+                s0, s1 = max(s0, min(u, w)), min(s1, max(u, w))
+            if s0 <= s1 + 1e-9:
+                out.append((ix, iy, min(1.0, s1 + 1e-9)))
+    return out
+
+
 class Escapes:
     """The escape test of one robot (module docstring).
 

@@ -105,10 +105,11 @@ def primitives(scenario: Scenario, pose: NDArray, length: int) -> NDArray[np.flo
 
 def chord_cells(p0: NDArray, p1: NDArray, span: int) -> tuple[NDArray[np.int64], NDArray[np.int64],
                                                                  NDArray[np.float64], NDArray[np.bool_]]:
-    """The sub-cells (closed unit squares, sub-cell coordinates) each segment ``p0[i] -> p1[i]`` meets, as
-    :func:`.escape.touched` for many segments at once: ``(ix, iy, leave, hit)``, each (M, span**2), the
-    candidate squares of a ``span x span`` box from the segment's lower corner, ``leave`` the last fraction
-    of the segment still in the square, ``hit`` whether it meets it at all. ``span`` must exceed the
+    """The sub-cells (closed unit squares, sub-cell coordinates) each segment ``p0[i] -> p1[i]`` meets, for
+    many segments at once (every square it meets must be left in time: stricter than :func:`.escape.pieces`,
+    where one square per stretch suffices): ``(ix, iy, leave, hit)``, each (M, span**2), the candidate
+    squares of a ``span x span`` box from the segment's lower corner, ``leave`` the last fraction of the
+    segment still in the square, ``hit`` whether it meets it at all. ``span`` must exceed the
     segments' extent in sub-cells by 2."""
     p0 = np.asarray(p0, dtype=float)
     p1 = np.asarray(p1, dtype=float)
