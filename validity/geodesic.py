@@ -34,8 +34,18 @@ from numpy.typing import NDArray
 
 _MIN_SPEED = 1e-6
 _FAR = np.iinfo(np.int32).max
+# Window values up to this much past the queried time are exact (ObstacleArrival.window).
+WINDOW_SLACK = 1e-6
+# Geodesic search domains are aligned to multiples of this many sub-cells (_fold_geodesic).
+_ANCHOR = 8
 # Times up to this size enter the rounding margin of a dropped term (a simulation's time line is shorter).
 MAX_TIME_SCALE = 1e7
+
+
+def _anchor(edge: int, size: int, up: bool) -> int:
+    """``edge`` rounded away from the box to a multiple of ``_ANCHOR``, within ``[0, size]``."""
+    edge = -(-edge // _ANCHOR) * _ANCHOR if up else (edge // _ANCHOR) * _ANCHOR
+    return min(size, max(0, edge))
 
 
 class ObstacleArrival:
@@ -46,7 +56,8 @@ class ObstacleArrival:
     one's, the geodesic folds (boxes of values), and whole-raster floors (the never-seen region's bound
     at its first sighting). :meth:`window` evaluates their maximum on the sub-cells asked for, exactly
     the values one raster folded by maxima would hold; a term is dropped only when a newer one exceeds
-    it everywhere by a margin far above rounding, so dropping it never changes a maximum.
+    it everywhere by a margin far above rounding, or folded into a newer fold whose box holds its own (by
+    a maximum), so dropping it never changes a maximum.
 
     Args:
         blocked: bool ``[rows, cols]`` of map cells, ``True`` blocked.
@@ -165,8 +176,12 @@ class ObstacleArrival:
         xs = {int(math.floor(c[0] * k - 1e-9)), int(math.floor(c[0] * k + 1e-9))}
         ys = {int(math.floor(c[1] * k - 1e-9)), int(math.floor(c[1] * k + 1e-9))}
         cx, cy = int(math.floor(c[0] * k)), int(math.floor(c[1] * k))
-        r0, r1 = max(0, cy - box), min(rows, cy + box + 1)
-        c0, c1 = max(0, cx - box), min(cols, cx + box + 1)
+        # The search's domain: the box, widened to multiples of _ANCHOR sub-cells so that the folds of
+        # nearby sightings share one domain and merge below. A path leaving the domain still leaves the
+        # box first, so what is not reached is still at least box + 1 hops away; beyond the box the
+        # Euclidean bound is at least as large anyway, so the values are those of the box alone.
+        r0, r1 = _anchor(cy - box, rows, False), _anchor(cy + box + 1, rows, True)
+        c0, c1 = _anchor(cx - box, cols, False), _anchor(cx + box + 1, cols, True)
         dist = np.full((r1 - r0, c1 - c0), _FAR, dtype=np.int32)
         any_source = False
         for y in ys:
@@ -185,65 +200,49 @@ class ObstacleArrival:
         geo = (hops - 1.0) * h
         bound = self.seen_at[i] + (geo - self.base_radius[i]) / self.speeds[i]
         vals = np.where(self.passable[r0:r1, c0:c1], bound, -np.inf)
-        # Older folds stay until a later sighting's Euclidean bound exceeds them (_add_sighting): a fold
-        # over a larger box is not always larger (a source on a sub-cell edge is nearer one side).
-        self._folds[i].append((r0, r1, c0, c1, vals, float(self.seen_at[i])))
+        # Older folds inside the domain are folded into this one by a maximum and dropped (the maximum of
+        # the terms is unchanged: a fold over a larger box is not always larger, a source on a sub-cell
+        # edge is nearer one side); the others stay until a later sighting's Euclidean bound exceeds them
+        # (_add_sighting). Without this, a check every step piles up a fold per step and obstacle.
+        kept = []
+        for fold in self._folds[i]:
+            f0, f1, g0, g1, old, _ = fold
+            if r0 <= f0 and f1 <= r1 and c0 <= g0 and g1 <= c1:
+                sub = vals[f0 - r0:f1 - r0, g0 - c0:g1 - c0]
+                np.maximum(sub, old, out=sub)
+            else:
+                kept.append(fold)
+        kept.append((r0, r1, c0, c1, vals, float(self.seen_at[i])))
+        self._folds[i] = kept
         # Beyond the box every free sub-cell is at least box + 1 hops away as well.
         self._cover[i] = box * h
 
-    def _parts(self, ids: NDArray, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
-        """(len(ids), r1 - r0, c1 - c0): :meth:`_part` of each, the Euclidean terms of all in one pass."""
-        out = np.full((len(ids), r1 - r0, c1 - c0), -np.inf)
-        rows = [(j, i, x, y, t) for j, i in enumerate(ids) for x, y, t in self._sightings[i]]
-        if rows:
-            j, i, x, y, t = (np.array(v) for v in zip(*rows, strict=True))
-            h = self.h
-            lo_x, lo_y = self._lo_x[c0:c1], self._lo_y[r0:r1]
-            # The same operations, element by element, as _euclid: the same values.
-            dx = np.maximum(0.0, np.maximum(lo_x[None, :] - x[:, None], x[:, None] - (lo_x[None, :] + h)))
-            dy = np.maximum(0.0, np.maximum(lo_y[None, :] - y[:, None], y[:, None] - (lo_y[None, :] + h)))
-            d = np.hypot(dy[:, :, None], dx[:, None, :])
-            b = t[:, None, None] + (d - self.base_radius[i][:, None, None]) / self.speeds[i][:, None, None]
-            starts = np.flatnonzero(np.r_[True, j[1:] != j[:-1]])  # rows are grouped by obstacle
-            out[j[starts]] = np.maximum.reduceat(b, starts, axis=0)
-        for j, i in enumerate(ids):
-            if self._floors[i] or self._folds[i]:
-                self._raise_by_walls(out[j], i, r0, r1, c0, c1)
-        return out
-
-    def _box_bound(self, ids: NDArray, r0: int, r1: int, c0: int, c1: int) -> NDArray[np.float64]:
-        """(len(ids),) a lower bound of each obstacle's bound over the box of sub-cells ``[r0:r1, c0:c1]``:
-        its sightings' Euclidean terms at the box's nearest point (walls only raise a bound)."""
-        out = np.full(len(ids), -np.inf)
-        h = self.h
-        x0, x1, y0, y1 = c0 * h, c1 * h, r0 * h, r1 * h
-        for j, i in enumerate(ids):
-            for x, y, t in self._sightings[i]:
-                d = math.hypot(max(0.0, x0 - x, x - x1), max(0.0, y0 - y, y - y1))
-                out[j] = max(out[j], t + (d - self.base_radius[i]) / self.speeds[i])
-        return out
-
     def window(self, r0: int, r1: int, c0: int, c1: int, t_end: float) -> NDArray[np.float64]:
         """Min over the seen obstacles of their bounds on sub-cells ``[r0:r1, c0:c1]``, tight enough for
-        queries up to time ``t_end``: exact where the minimum is at most ``t_end``; above it, the value or
-        ``inf`` (``inf`` where no obstacle was ever seen)."""
+        queries up to time ``t_end`` (``inf`` where no obstacle was ever seen): every value up to
+        ``t_end + WINDOW_SLACK`` is exact; a larger one may be reported as ``inf``. Each obstacle is
+        evaluated only on the sub-cells its latest sighting's Euclidean bound reaches by then (elsewhere
+        its bound, the maximum of its terms, is later), so far obstacles cost nothing."""
         out = np.full((r1 - r0, c1 - c0), np.inf)
         seen = np.flatnonzero(np.isfinite(self.seen_at))
         if not len(seen) or r1 <= r0 or c1 <= c0:
             return out
-        # An obstacle whose bound on the whole box is later than t_end cannot change an answer: skip it
-        # (in a crowd most obstacles are far from a query's window).
-        seen = seen[self._box_bound(seen, r0, r1, c0, c1) <= t_end + 1e-6]
-        if not len(seen):
-            return out
-        parts = self._parts(seen, r0, r1, c0, c1)
-        early = parts.reshape(len(seen), -1).min(axis=1) < t_end
-        for j, i in enumerate(seen):
-            part = parts[j]
-            if early[j]:
+        k = self.k
+        for i in seen:
+            x, y = self.centers[i]
+            reach = self.speeds[i] * (t_end + WINDOW_SLACK - self.seen_at[i]) + self.base_radius[i] + 1e-9
+            if reach < 0:
+                continue
+            a0, a1 = max(r0, math.floor((y - reach) * k)), min(r1, math.floor((y + reach) * k) + 1)
+            b0, b1 = max(c0, math.floor((x - reach) * k)), min(c1, math.floor((x + reach) * k) + 1)
+            if a0 >= a1 or b0 >= b1:
+                continue
+            part = self._part(i, a0, a1, b0, b1)
+            if part.min() < t_end:
                 need = self.speeds[i] * (t_end - self.seen_at[i]) + self.base_radius[i] + 2.0 * self.h
                 if need > self._cover[i]:
                     self._fold_geodesic(i, max(need * 1.5, 4.0))
-                    part = self._part(i, r0, r1, c0, c1)
-            out = np.minimum(out, part)
+                    part = self._part(i, a0, a1, b0, b1)
+            sub = out[a0 - r0:a1 - r0, b0 - c0:b1 - c0]
+            np.minimum(sub, part, out=sub)
         return out
