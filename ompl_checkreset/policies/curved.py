@@ -27,9 +27,10 @@ be:
   is always allowed (the model stops instantly, as the disc robot does).
 * The alternatives to a check (wait, slow down, detour) are off: a retimed
   plan would put step positions between the curve's samples.
-* Escapes (:mod:`.pose_escape`; on by default for the differential drive):
-  the plan's step is taken only if its end pose holds a full escape of the
-  model's own moves, or the plan then those; the fallback keeps the
+* Escapes (:mod:`.pose_escape`; on by default, with worst-case footprints
+  and an unlimited sensor): the plan's step is taken only if its end pose
+  holds a full escape of the model's own moves, or the plan then those, or
+  the plan reaches the goal free of conflicts; the fallback keeps the
   candidates with the deepest escape, the followed plan's next step among
   them, and among equally good ones turns toward the goal.
 
@@ -364,8 +365,8 @@ class CurvedCheckAndReset(CheckAndReset):
         return False  # no retimed plans (module docstring)
 
     def _escape_held(self, t: float) -> bool:
-        """Whether the pose at the end of the plan's next step holds a full escape: the plan itself, free of
-        conflicts for the horizon after the step, or one of the model's primitives (:mod:`.pose_escape`)."""
+        """Whether the pose at the end of the plan's next step holds a full escape (:meth:`_plan_depth`): the
+        plan for a while, then one of the model's primitives (:mod:`.pose_escape`), or the plan to the goal."""
         if self.escapes is None:
             return True
         horizon = self.escapes.horizon
