@@ -33,6 +33,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ompl_checkreset import maps  # noqa: E402
 
 OUT = Path(__file__).resolve().parents[1] / "out" / "movingai"  # /out/ is git-ignored
+# Steps per problem. In a 1-cell maze an obstacle random-walking in the only corridor to the goal cannot
+# be passed, only waited out: at 2000 steps 3 of 120 problems were cut off that way (each arrives, with
+# 0 collisions, within 6500 steps).
+MAX_STEPS = 10_000
 TEST_DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
 
 
@@ -152,7 +156,7 @@ def run(scens: list[Path], planners: list[str], obstacle_counts: list[int], jobs
     rows = []
     for scen in scens:
         for count in obstacle_counts:
-            over = dict(robot_radius=radius, obstacle_count=count, obstacle_speed=0.3, max_steps=2000)
+            over = dict(robot_radius=radius, obstacle_count=count, obstacle_speed=0.3, max_steps=MAX_STEPS)
             if count:
                 over["spawn_clearance"] = 2.0
             scs = scen_scenarios(scen, overrides=over)
@@ -211,7 +215,7 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="5 problems per map, GridSearch only")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--radius", type=float, default=0.35)
-    ap.add_argument("--timeout", type=float, default=60.0, help="per episode, s (past it: not reached)")
+    ap.add_argument("--timeout", type=float, default=300.0, help="per episode, s (past it: not reached)")
     ap.add_argument("--map-seed", type=int, default=0, help="seed of the generated maps and problems (0: the table's)")
     ap.add_argument("--planners", default=None, help="comma-separated (default GridSearch,RRTConnect)")
     ap.add_argument("--obstacles", default="0,10", help="comma-separated moving obstacle counts")
