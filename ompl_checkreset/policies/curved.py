@@ -390,15 +390,11 @@ class CurvedCheckAndReset(CheckAndReset):
             return cap
         free = int(min(cap, math.ceil((conflict - t1) / dt - 1e-9) - 1))
         sc = self.scenario
-        for j in range(free + 1):
-            # Arriving, free of conflicts, ends the episode: as good as a full escape (docs/concepts.md).
-            u = t1 + j * dt
-            pose = self._plan_pose(plan, profile, u)
-            if sc.at_goal(pose[:2], None if sc.robot_model == "disc" else float(pose[2])):
-                return cap
-        times = t1 + dt * np.arange(min(free, cap - 1) + 1)
-        poses = np.array([self._plan_pose(plan, profile, u) for u in times])
-        return self.escapes.along_plan(self.belief, poses, t1, free, cap)
+        poses = np.array([self._plan_pose(plan, profile, t1 + j * dt) for j in range(free + 1)])
+        # Arriving, free of conflicts, ends the episode: as good as a full escape (docs/concepts.md).
+        if any(sc.at_goal(p[:2], float(p[2])) for p in poses):
+            return cap
+        return self.escapes.along_plan(self.belief, poses[: min(free, cap - 1) + 1], t1, free, cap)
 
     def _plan_pose(self, plan: Plan, profile, t: float) -> NDArray[np.float64]:
         """The pose ``(x, y, heading)`` on ``plan`` at ``t`` (held at its end)."""

@@ -138,6 +138,13 @@ def chord_cells(p0: NDArray, p1: NDArray, span: int) -> tuple[NDArray[np.int64],
     return ix, iy, np.minimum(1.0, s1 + 1e-9), hit
 
 
+def _bound_at(a: NDArray, ix: NDArray, iy: NDArray) -> NDArray[np.float64]:
+    """``a[iy, ix]``, and ``-inf`` (reached at once) for squares outside the window."""
+    rows, cols = a.shape
+    inside = (ix >= 0) & (ix < cols) & (iy >= 0) & (iy < rows)
+    return np.where(inside, a[np.clip(iy, 0, rows - 1), np.clip(ix, 0, cols - 1)], -np.inf)
+
+
 class PoseEscapes(Escapes):
     """The escape test over the model's primitives (module docstring). Points are poses ``(x, y, heading)``.
 
@@ -217,7 +224,6 @@ class PoseEscapes(Escapes):
                witness: bool = False):
         sc = self.scenario
         r0, c0 = origin
-        rows, cols = a.shape
         prims = self._primitives(pose, cap)  # (P, cap + 1, 3)
         n_p = len(prims)
         p0 = prims[:, :-1].reshape(-1, 3)
@@ -226,8 +232,7 @@ class PoseEscapes(Escapes):
         k = self.k
         origin_xy = np.array([c0, r0], dtype=float)
         ix, iy, leave, hit = chord_cells(p0[:, :2] * k - origin_xy, p1[:, :2] * k - origin_xy, self._span)
-        inside = (ix >= 0) & (ix < cols) & (iy >= 0) & (iy < rows)
-        arr = np.where(inside, a[np.clip(iy, 0, rows - 1), np.clip(ix, 0, cols - 1)], -np.inf)
+        arr = _bound_at(a, ix, iy)
         step_no = np.tile(np.arange(cap), n_p)[:, None]  # step j (0-based) runs over [t0 + j dt, t0 + (j+1) dt]
         t_leave = t0 + (step_no + leave) * self.dt
         chord_ok = (~hit | (arr > t_leave + _EPS)).all(axis=1).reshape(n_p, cap) & static_ok
@@ -235,9 +240,7 @@ class PoseEscapes(Escapes):
         ends = np.where(hit & (leave >= 1.0 - 1e-8), arr, np.inf).min(axis=1).reshape(n_p, cap)
         q = pose[:2] * k - origin_xy
         sx, sy, _, shit = chord_cells(q[None, :], q[None, :], self._span)
-        sin = (sx >= 0) & (sx < cols) & (sy >= 0) & (sy < rows)
-        home = float(np.where(shit, np.where(sin, a[np.clip(sy, 0, rows - 1), np.clip(sx, 0, cols - 1)], -np.inf),
-                              np.inf).min())
+        home = float(np.where(shit, _bound_at(a, sx, sy), np.inf).min())
         end_arr = np.concatenate([np.full((n_p, 1), home), ends], axis=1)  # (P, cap + 1)
         # The deepest m with the end unreached until t0 + m dt.
         with np.errstate(invalid="ignore"):
